@@ -1,0 +1,3 @@
+"""qpservo: QP-constrained stereo image-based visual servoing (Enyedy et al.), over Zenoh."""
+
+__version__ = "0.1.0"
