@@ -1,0 +1,150 @@
+"""Typed, validated configuration (frozen dataclasses), loaded from TOML.
+
+Every field has a documented default; `load_config(path)` overrides any subset and
+rejects unknown keys, wrong types and out-of-range values with a clear message.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from qpservo.errors import InvalidConfigError
+
+CONTROL_MODES = ("qp", "pinv")
+
+
+@dataclass(frozen=True)
+class ControllerConfig:
+    """Gains, weights, limit margins and tolerances of `Controller`.
+
+    Attributes:
+        mode: `qp` (the constrained QP) or `pinv` (the paper's law, Eq. 8, no limits).
+        solver: a qpsolvers backend name (`osqp`, `daqp`, `proxqp`, ...).
+        solver_eps: absolute and relative tolerance passed to the solver.
+        control_period_s: time each command is applied for (the camera frame period).
+        alpha: fraction of the image error corrected per period (mink task gain).
+        max_feature_speed_px_s: cap on each camera's commanded feature speed.
+        max_angle_speed_rad_s: cap on the commanded in-image angle speed.
+        angle_weight_px_per_rad: weight of 1 rad of angle error against 1 px.
+        posture_cost: weight of the posture task that keeps the null space near the start.
+        posture_gain: fraction of the posture error corrected per period.
+        damping_cost: weight of joint-velocity damping [px per rad].
+        position_margin_rad: distance kept from every joint's range.
+        fov_margin_px: distance kept between every fingertip feature and the image border.
+        fov_gain: fraction of the distance to the field-of-view bound allowed per period.
+        tolerance_px: each camera's point error counted as reached.
+        tolerance_angle_deg: each camera's angle error counted as reached.
+        settle_frames: consecutive frames within tolerance to declare convergence.
+        stall_window_s: no progress for this long means the target is unreachable.
+        stall_min_improvement_px: progress smaller than this does not count.
+        stall_min_improvement_frac: ... nor smaller than this fraction of the best error.
+    """
+
+    mode: str = "qp"
+    solver: str = "osqp"
+    solver_eps: float = 1e-6
+    control_period_s: float = 1.0 / 30.0
+    alpha: float = 0.12
+    max_feature_speed_px_s: float = 300.0
+    max_angle_speed_rad_s: float = 1.0
+    angle_weight_px_per_rad: float = 100.0
+    posture_cost: float = 0.05
+    posture_gain: float = 0.02
+    damping_cost: float = 0.5
+    position_margin_rad: float = 0.05
+    fov_margin_px: float = 12.0
+    fov_gain: float = 0.5
+    tolerance_px: float = 2.0
+    tolerance_angle_deg: float = 2.0
+    settle_frames: int = 5
+    stall_window_s: float = 1.5
+    stall_min_improvement_px: float = 0.3
+    stall_min_improvement_frac: float = 0.02
+
+    def __post_init__(self) -> None:
+        if self.mode not in CONTROL_MODES:
+            raise InvalidConfigError(f"mode must be one of {CONTROL_MODES}, got {self.mode!r}")
+        _check_range(self, "alpha", 0.0, 1.0, low_open=True)
+        _check_range(self, "fov_gain", 0.0, 1.0, low_open=True)
+        _check_range(self, "posture_gain", 0.0, 1.0)
+        for name in (
+            "solver_eps", "control_period_s", "max_feature_speed_px_s", "max_angle_speed_rad_s",
+            "angle_weight_px_per_rad", "tolerance_px", "tolerance_angle_deg", "stall_window_s",
+        ):
+            _check_range(self, name, 0.0, math.inf, low_open=True)
+        for name in (
+            "posture_cost", "damping_cost", "position_margin_rad", "fov_margin_px",
+            "stall_min_improvement_px", "stall_min_improvement_frac",
+        ):
+            _check_range(self, name, 0.0, math.inf)
+        if self.settle_frames < 1:
+            raise InvalidConfigError(f"settle_frames must be >= 1, got {self.settle_frames}")
+
+
+def _check_range(obj: Any, name: str, lo: float, hi: float, low_open: bool = False) -> None:
+    value = getattr(obj, name)
+    ok = (lo < value if low_open else lo <= value) and value <= hi and math.isfinite(value)
+    if not ok:
+        bracket = "(" if low_open else "["
+        raise InvalidConfigError(f"{name} must be in {bracket}{lo}, {hi}], got {value!r}")
+
+
+def from_mapping(cls: type, data: dict[str, Any], where: str) -> Any:
+    """Build dataclass `cls` from a mapping, checking keys and value types."""
+    fields = {f.name: f for f in dataclasses.fields(cls)}
+    unknown = sorted(set(data) - set(fields))
+    if unknown:
+        raise InvalidConfigError(f"{where}: unknown keys {unknown}; expected some of {sorted(fields)}")
+    kwargs: dict[str, Any] = {}
+    for key, value in data.items():
+        default = getattr(cls(), key) if not dataclasses.is_dataclass(fields[key].type) else None
+        if isinstance(default, bool) or default is None:
+            ok = isinstance(value, type(default)) if default is not None else True
+        elif isinstance(default, float):
+            ok = isinstance(value, int | float) and not isinstance(value, bool)
+            value = float(value)
+        else:
+            ok = isinstance(value, type(default)) and not isinstance(value, bool)
+        if not ok:
+            raise InvalidConfigError(
+                f"{where}.{key} must be {type(default).__name__}, got {type(value).__name__} {value!r}"
+            )
+        kwargs[key] = value
+    return cls(**kwargs)
+
+
+@dataclass(frozen=True)
+class Config:
+    """The whole configuration file: `[controller]` (and sections later issues add)."""
+
+    controller: ControllerConfig = field(default_factory=ControllerConfig)
+
+    def to_dict(self) -> dict[str, Any]:
+        return dataclasses.asdict(self)
+
+
+def load_config(path: Path | None) -> Config:
+    """Load a TOML configuration; `None` gives the defaults."""
+    if path is None:
+        return Config()
+    try:
+        with Path(path).open("rb") as f:
+            data = tomllib.load(f)
+    except (OSError, tomllib.TOMLDecodeError) as exc:
+        raise InvalidConfigError(f"cannot read configuration {path}: {exc}") from exc
+    sections = {f.name: f for f in dataclasses.fields(Config)}
+    unknown = sorted(set(data) - set(sections))
+    if unknown:
+        raise InvalidConfigError(f"{path}: unknown sections {unknown}; expected {sorted(sections)}")
+    kwargs = {}
+    for name, value in data.items():
+        if not isinstance(value, dict):
+            raise InvalidConfigError(f"{path}: [{name}] must be a table")
+        section_cls = type(getattr(Config(), name))
+        kwargs[name] = from_mapping(section_cls, value, f"{path}: [{name}]")
+    return Config(**kwargs)

@@ -1,0 +1,154 @@
+"""Stereo gripper features (paper Eq. 1, 2, 9): values, errors and Jacobians.
+
+Per camera, from the two fingertip pixels `a`, `b`:
+
+    p*    = (a + b) / 2                        centre between the fingertips [px]
+    theta = atan2(D_v, D_u),  D = f - p*       image angle of the line to the fingertip
+                                               `f` on the image's +u side [rad]
+
+Stacked left over right: `s = [u_L, v_L, (theta_L), u_R, v_R, (theta_R)]`, and the
+error `e = s - s*` with angle errors wrapped to [-pi/2, pi/2): theta is the angle of
+a line, so it is defined modulo pi (at 90 degrees either fingertip may be the +u one).
+
+Jacobians come from the model. A fingertip at world point `P` seen by a camera at
+`(p_c, R_wc)` on frame `F` has optical coordinates `P_c = R_wc^T (P - p_c)` and
+
+    dP_c/dq = R_wc^T (J_P - J_c,lin + [P - p_c]_x J_c,ang)
+
+(the point's velocity relative to the moving camera, `J_c` the Jacobians of the
+camera origin on `F`; zero for a camera fixed in the world), so
+`d(u, v)/dq = d(u, v)/dP_c dP_c/dq`; the centre's is the mean of the two, and
+
+    d theta = (D_u dD_v - D_v dD_u) / (D_u^2 + D_v^2),   dD = (J_f - J_other) / 2.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from qpservo.camera import PinholeCamera
+from qpservo.errors import InvalidInputError
+from qpservo.robot import RobotModel
+
+MIN_FINGERTIP_SEPARATION_PX = 1.0
+"""Below this image distance between the fingertips the angle is undefined."""
+
+
+def skew(w: np.ndarray) -> np.ndarray:
+    """Cross-product matrix: `skew(w) @ x == np.cross(w, x)`."""
+    return np.array([[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]])
+
+
+def wrap_line_angle(angle_rad: np.ndarray | float) -> np.ndarray:
+    """Wrap line angles to [-pi/2, pi/2) (a line's angle is defined modulo pi)."""
+    return np.asarray((np.asarray(angle_rad) + np.pi / 2) % np.pi - np.pi / 2)
+
+
+def features_per_camera(with_angle: bool) -> int:
+    return 3 if with_angle else 2
+
+
+def _check_fingertips(fingertips_px: np.ndarray) -> np.ndarray:
+    px = np.asarray(fingertips_px, dtype=float)
+    if px.shape != (2, 2):
+        raise InvalidInputError(f"fingertip pixels must have shape (2, 2), got {px.shape}")
+    if not np.all(np.isfinite(px)):
+        raise InvalidInputError(f"fingertip pixels must be finite, got {px.tolist()}")
+    return px
+
+
+def _plus_u_order(px: np.ndarray) -> tuple[int, int]:
+    """Indices (f, other): `f` is the fingertip on the image's +u side."""
+    return (0, 1) if px[0, 0] >= px[1, 0] else (1, 0)
+
+
+def camera_features(fingertips_px: np.ndarray, with_angle: bool) -> np.ndarray:
+    """Feature of one camera from its two fingertip pixels: `[u, v]` or `[u, v, theta]`."""
+    px = _check_fingertips(fingertips_px)
+    centre = px.mean(axis=0)
+    if not with_angle:
+        return centre
+    f, other = _plus_u_order(px)
+    D = (px[f] - px[other]) / 2.0
+    if np.hypot(*D) * 2.0 < MIN_FINGERTIP_SEPARATION_PX:
+        raise InvalidInputError(
+            f"fingertips {px.tolist()} coincide in the image: the angle feature needs them "
+            f"at least {MIN_FINGERTIP_SEPARATION_PX} px apart"
+        )
+    return np.array([centre[0], centre[1], np.arctan2(D[1], D[0])])
+
+
+def camera_feature_jacobian(
+    fingertips_px: np.ndarray, fingertip_jacobians: np.ndarray, with_angle: bool
+) -> np.ndarray:
+    """Jacobian (2 or 3, nv) of one camera's feature, given d(u, v)/dq of each fingertip (2, 2, nv)."""
+    px = _check_fingertips(fingertips_px)
+    J_centre = fingertip_jacobians.mean(axis=0)
+    if not with_angle:
+        return J_centre
+    f, other = _plus_u_order(px)
+    D = (px[f] - px[other]) / 2.0
+    dD = (fingertip_jacobians[f] - fingertip_jacobians[other]) / 2.0
+    norm2 = float(D @ D)
+    if 4.0 * norm2 < MIN_FINGERTIP_SEPARATION_PX**2:
+        raise InvalidInputError("fingertips coincide in the image: the angle Jacobian is undefined")
+    J_theta = (D[0] * dD[1] - D[1] * dD[0]) / norm2
+    return np.vstack([J_centre, J_theta])
+
+
+def camera_pose_world(robot: RobotModel, camera: PinholeCamera) -> tuple[np.ndarray, np.ndarray]:
+    """World position and rotation of the camera's optical frame at the robot's configuration."""
+    p_wf, R_wf = robot.frame_pose(camera.parent_frame)
+    T = camera.T_parent_cam
+    return p_wf + R_wf @ T[:3, 3], R_wf @ T[:3, :3]
+
+
+def project_fingertips(robot: RobotModel, camera: PinholeCamera) -> tuple[np.ndarray, np.ndarray]:
+    """Model pixels (2, 2) of the fingertip sites and their Jacobians d(u, v)/dq (2, 2, nv)."""
+    p_wc, R_wc = camera_pose_world(robot, camera)
+    J_cam_lin, J_cam_ang = robot.point_jacobian(camera.parent_frame, p_wc)
+    px = np.empty((2, 2))
+    J = np.empty((2, 2, robot.nv))
+    for k, site in enumerate(robot.spec.fingertip_sites):
+        P_w = robot.site_position(site)
+        J_P, _ = robot.point_jacobian(site, P_w)
+        P_c = R_wc.T @ (P_w - p_wc)
+        dPc_dq = R_wc.T @ (J_P - J_cam_lin + skew(P_w - p_wc) @ J_cam_ang)
+        px[k] = camera.project(P_c)
+        J[k] = camera.projection_jacobian(P_c) @ dPc_dq
+    return px, J
+
+
+def model_stereo_features(
+    robot: RobotModel, cameras: Sequence[PinholeCamera], with_angle: bool
+) -> tuple[np.ndarray, np.ndarray, list[np.ndarray], list[np.ndarray]]:
+    """Model features `s` (k,), Jacobian `ds/dq` (k, nv), and per-camera fingertip pixels and Jacobians."""
+    values, rows, all_px, all_J = [], [], [], []
+    for camera in cameras:
+        px, J = project_fingertips(robot, camera)
+        values.append(camera_features(px, with_angle))
+        rows.append(camera_feature_jacobian(px, J, with_angle))
+        all_px.append(px)
+        all_J.append(J)
+    return np.concatenate(values), np.vstack(rows), all_px, all_J
+
+
+def measured_stereo_features(fingertips_px: Sequence[np.ndarray], with_angle: bool) -> np.ndarray:
+    """Measured features `s` (k,) from each camera's two fingertip pixels."""
+    return np.concatenate([camera_features(px, with_angle) for px in fingertips_px])
+
+
+def stereo_error(s: np.ndarray, s_target: np.ndarray, with_angle: bool) -> np.ndarray:
+    """`e = s - s*` with angle entries wrapped to [-pi/2, pi/2)."""
+    e = np.asarray(s, dtype=float) - np.asarray(s_target, dtype=float)
+    if with_angle:
+        e[2::3] = wrap_line_angle(e[2::3])
+    return e
+
+
+def pixel_error_norms(e: np.ndarray, with_angle: bool) -> np.ndarray:
+    """Image-point error norm of each camera [px] (angles excluded)."""
+    per = features_per_camera(with_angle)
+    return np.array([np.hypot(e[i * per], e[i * per + 1]) for i in range(len(e) // per)])

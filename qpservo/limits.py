@@ -1,0 +1,111 @@
+"""Joint and image limits mink lacks, as `mink.Limit`s on `dq = v dt`.
+
+mink's `VelocityLimit` is used as it is. Joint position and acceleration limits are
+written here as per-joint velocity boxes `lo <= v <= hi` on the controlled joints:
+
+* `AccelerationLimit`: `|v - v_prev| <= a_max dt`.
+* `PositionLimit`: the joint must be able to stop inside its range (less a margin)
+  with the acceleration it has: moving at `v` for one period then braking at `a_max`
+  covers `v dt + v^2 / (2 a_max)`, so with `d` the distance left to the limit,
+  `v <= a_max (sqrt(dt^2 + 2 d / a_max) - dt)`. Unlike mink's `ConfigurationLimit`
+  (`dq <= gain (q_max - q)`) this stays feasible together with the acceleration
+  limit: if the previous command met it, braking by `a_max dt` meets it again.
+* `FieldOfViewLimit`: every fingertip stays `margin_px` inside every image, linearised:
+  `px + J_px dq` inside the box, approached at `gain` per period, never pushed further
+  out when already outside.
+"""
+
+from __future__ import annotations
+
+import abc
+from collections.abc import Sequence
+
+import mink
+import numpy as np
+
+from qpservo.camera import PinholeCamera
+from qpservo.features import project_fingertips
+from qpservo.robot import RobotModel
+
+
+class JointVelocityBoxLimit(mink.Limit, abc.ABC):
+    """A limit of the form `lo <= v <= hi` on the controlled joints (velocities [rad/s])."""
+
+    name: str
+
+    def __init__(self, robot: RobotModel) -> None:
+        self.robot = robot
+        n = len(robot.controlled_dofs)
+        self._P = np.zeros((n, robot.nv))
+        self._P[np.arange(n), robot.controlled_dofs] = 1.0
+
+    @abc.abstractmethod
+    def velocity_bounds(self, dt: float) -> tuple[np.ndarray, np.ndarray]:
+        """(lo, hi) velocity bounds of the controlled joints at the robot's configuration."""
+
+    def compute_qp_inequalities(self, configuration: mink.Configuration, dt: float) -> mink.Constraint:
+        lo, hi = self.velocity_bounds(dt)
+        return mink.Constraint(G=np.vstack([self._P, -self._P]), h=np.concatenate([hi * dt, -lo * dt]))
+
+
+class AccelerationLimit(JointVelocityBoxLimit):
+    """`|v - v_prev| <= a_max dt` on the controlled joints."""
+
+    name = "acceleration"
+
+    def __init__(self, robot: RobotModel) -> None:
+        super().__init__(robot)
+        self.a_max = robot.spec.acceleration_limits_rad_s2
+        self.previous_velocity = np.zeros(len(robot.controlled_dofs))
+
+    def velocity_bounds(self, dt: float) -> tuple[np.ndarray, np.ndarray]:
+        step = self.a_max * dt
+        return self.previous_velocity - step, self.previous_velocity + step
+
+
+class PositionLimit(JointVelocityBoxLimit):
+    """Joint range less `margin_rad`, reachable with a stop at the acceleration limit."""
+
+    name = "position"
+
+    def __init__(self, robot: RobotModel, margin_rad: float) -> None:
+        super().__init__(robot)
+        self.margin_rad = margin_rad
+        self.a_max = robot.spec.acceleration_limits_rad_s2
+
+    def velocity_bounds(self, dt: float) -> tuple[np.ndarray, np.ndarray]:
+        q = self.robot.q_controlled
+        d_hi = np.maximum(self.robot.q_max - self.margin_rad - q, 0.0)
+        d_lo = np.maximum(q - (self.robot.q_min + self.margin_rad), 0.0)
+        a = self.a_max
+        return -a * (np.sqrt(dt**2 + 2 * d_lo / a) - dt), a * (np.sqrt(dt**2 + 2 * d_hi / a) - dt)
+
+
+class FieldOfViewLimit(mink.Limit):
+    """Keep both fingertip features `margin_px` inside every image (linearised)."""
+
+    name = "fov"
+
+    def __init__(
+        self, robot: RobotModel, cameras: Sequence[PinholeCamera], margin_px: float, gain: float
+    ) -> None:
+        self.robot = robot
+        self.cameras = tuple(cameras)
+        self.margin_px = margin_px
+        self.gain = gain
+
+    def compute_qp_inequalities(self, configuration: mink.Configuration, dt: float) -> mink.Constraint:
+        G_rows, h_rows = [], []
+        for camera in self.cameras:
+            px, J = project_fingertips(self.robot, camera)
+            lo = -0.5 + self.margin_px
+            hi_u = camera.width - 0.5 - self.margin_px
+            hi_v = camera.height - 0.5 - self.margin_px
+            for k in range(2):
+                for axis, hi in ((0, hi_u), (1, hi_v)):
+                    G_rows += [J[k, axis], -J[k, axis]]
+                    h_rows += [
+                        max(self.gain * (hi - px[k, axis]), 0.0),
+                        max(self.gain * (px[k, axis] - lo), 0.0),
+                    ]
+        return mink.Constraint(G=np.array(G_rows), h=np.array(h_rows))

@@ -1,0 +1,196 @@
+"""The robot the controller knows: an MJCF model plus a TOML spec of what to control.
+
+`RobotSpec` is the TOML next to the MJCF (`qpservo/robots/{name}.toml`): controlled
+joints, fingertip marker sites, limits. `RobotModel` wraps a `mink.Configuration` and
+gives what the image features need: frame poses in the world and world-frame point
+Jacobians (`mujoco.mj_jac`; mink's frame Jacobian is in the LOCAL frame).
+
+Joints a joint state does not mention (a floating base, say) stay at their reference
+value: image features are relative to cameras on the same tree, so they cancel.
+"""
+
+from __future__ import annotations
+
+import tomllib
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import mink
+import mujoco
+import numpy as np
+
+from qpservo.errors import InvalidInputError, RobotModelError
+
+ROBOTS_DIR = Path(__file__).parent / "robots"
+WORLD_FRAME = "world"
+_SCALAR_JOINT_TYPES = (int(mujoco.mjtJoint.mjJNT_HINGE), int(mujoco.mjtJoint.mjJNT_SLIDE))
+
+
+@dataclass(frozen=True, eq=False)
+class RobotSpec:
+    """What the controller knows about a robot besides its kinematic tree.
+
+    Attributes:
+        name: robot kind (`panda`, `atlas`).
+        mjcf_path: the MJCF model.
+        controlled_joints: joints the controller commands, in command order.
+        fingertip_sites: the two fingertip marker sites (image features).
+        tcp_site: fingertip centre (evaluation only).
+        gripper_joints: finger joints (reported, never commanded by the QP).
+        velocity_limits_rad_s, acceleration_limits_rad_s2: per controlled joint.
+        extra: the rest of the TOML (robot-specific sections).
+    """
+
+    name: str
+    mjcf_path: Path
+    controlled_joints: tuple[str, ...]
+    fingertip_sites: tuple[str, str]
+    tcp_site: str
+    gripper_joints: tuple[str, ...]
+    velocity_limits_rad_s: np.ndarray
+    acceleration_limits_rad_s2: np.ndarray
+    extra: Mapping[str, Any] = field(default_factory=dict)
+
+    @classmethod
+    def load(cls, name_or_path: str | Path) -> RobotSpec:
+        """Load `qpservo/robots/{name}.toml`, or a TOML file given by path."""
+        path = Path(name_or_path)
+        if path.suffix != ".toml":
+            path = ROBOTS_DIR / f"{name_or_path}.toml"
+        if not path.is_file():
+            known = sorted(p.stem for p in ROBOTS_DIR.glob("*.toml"))
+            raise RobotModelError(f"unknown robot {name_or_path!r}: expected one of {known} or a .toml path")
+        with path.open("rb") as f:
+            data = tomllib.load(f)
+        try:
+            limits = data["limits"]
+            joints = tuple(data["controlled_joints"])
+            spec = cls(
+                name=str(data["name"]),
+                mjcf_path=path.parent / data["mjcf"],
+                controlled_joints=joints,
+                fingertip_sites=(data["fingertip_sites"][0], data["fingertip_sites"][1]),
+                tcp_site=str(data["tcp_site"]),
+                gripper_joints=tuple(data.get("gripper_joints", ())),
+                velocity_limits_rad_s=np.asarray(limits["velocity_rad_s"], dtype=float),
+                acceleration_limits_rad_s2=np.asarray(limits["acceleration_rad_s2"], dtype=float),
+                extra={k: v for k, v in data.items() if k not in _SPEC_KEYS},
+            )
+        except (KeyError, IndexError, TypeError, ValueError) as exc:
+            raise RobotModelError(f"{path}: missing or malformed field ({exc!r})") from exc
+        for name in ("velocity_limits_rad_s", "acceleration_limits_rad_s2"):
+            values = getattr(spec, name)
+            if values.shape != (len(joints),) or np.any(values <= 0):
+                raise RobotModelError(f"{path}: {name} needs {len(joints)} positive values")
+        return spec
+
+
+_SPEC_KEYS = {
+    "name", "mjcf", "controlled_joints", "fingertip_sites", "tcp_site", "gripper_joints", "limits",
+}
+
+
+class RobotModel:
+    """Kinematics of one robot at one configuration (not thread-safe: one per controller)."""
+
+    def __init__(self, spec: RobotSpec, model: mujoco.MjModel | None = None) -> None:
+        self.spec = spec
+        self.model = model if model is not None else mujoco.MjModel.from_xml_path(str(spec.mjcf_path))
+        self.configuration = mink.Configuration(self.model)
+        m = self.model
+        self._joint_ids = {m.joint(i).name: i for i in range(m.njnt) if m.joint(i).name}
+        for joint in (*spec.controlled_joints, *spec.gripper_joints):
+            if joint not in self._joint_ids:
+                raise RobotModelError(f"{spec.name}: joint {joint!r} is not in {spec.mjcf_path.name}")
+            if int(m.jnt_type[self._joint_ids[joint]]) not in _SCALAR_JOINT_TYPES:
+                raise RobotModelError(f"{spec.name}: joint {joint!r} must be a hinge or slide joint")
+        for site in (*spec.fingertip_sites, spec.tcp_site):
+            if mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, site) < 0:
+                raise RobotModelError(f"{spec.name}: site {site!r} is not in {spec.mjcf_path.name}")
+        self.controlled_dofs = np.array(
+            [m.jnt_dofadr[self._joint_ids[j]] for j in spec.controlled_joints], dtype=int
+        )
+        self.controlled_qpos = np.array(
+            [m.jnt_qposadr[self._joint_ids[j]] for j in spec.controlled_joints], dtype=int
+        )
+        ranges = np.array([m.jnt_range[self._joint_ids[j]] for j in spec.controlled_joints])
+        self.q_min = ranges[:, 0].copy()
+        self.q_max = ranges[:, 1].copy()
+        self.scalar_joints = tuple(
+            name for name, jid in self._joint_ids.items()
+            if int(m.jnt_type[jid]) in _SCALAR_JOINT_TYPES
+        )
+        self._jacp = np.zeros((3, m.nv))
+        self._jacr = np.zeros((3, m.nv))
+
+    @property
+    def nv(self) -> int:
+        return int(self.model.nv)
+
+    @property
+    def data(self) -> mujoco.MjData:
+        return self.configuration.data
+
+    @property
+    def q_controlled(self) -> np.ndarray:
+        return np.asarray(self.configuration.q[self.controlled_qpos], dtype=float).copy()
+
+    def set_joint_positions(self, names: Sequence[str], positions: np.ndarray) -> None:
+        """Set named joint positions [rad or m] and run forward kinematics.
+
+        Raises:
+            InvalidInputError: unknown joint, count mismatch, or non-finite value.
+        """
+        positions = np.asarray(positions, dtype=float)
+        if positions.shape != (len(names),):
+            raise InvalidInputError(
+                f"expected one position per joint name ({len(names)}), got shape {positions.shape}"
+            )
+        if not np.all(np.isfinite(positions)):
+            raise InvalidInputError(f"joint positions must be finite, got {positions.tolist()}")
+        q = self.configuration.q.copy()
+        for name, value in zip(names, positions, strict=True):
+            jid = self._joint_ids.get(name)
+            if jid is None:
+                raise InvalidInputError(f"unknown joint {name!r}: expected names from {list(self.scalar_joints)}")
+            q[self.model.jnt_qposadr[jid]] = value
+        self.configuration.update(q)
+
+    def set_controlled_positions(self, q_controlled: np.ndarray) -> None:
+        """Set the controlled joints (command order) and run forward kinematics."""
+        self.set_joint_positions(self.spec.controlled_joints, q_controlled)
+
+    def frame_pose(self, frame: str) -> tuple[np.ndarray, np.ndarray]:
+        """World position (3,) and rotation (3, 3) of `world`, a site or a body."""
+        if frame == WORLD_FRAME:
+            return np.zeros(3), np.eye(3)
+        kind, idx = self._frame(frame)
+        if kind == "site":
+            return self.data.site_xpos[idx].copy(), self.data.site_xmat[idx].reshape(3, 3).copy()
+        return self.data.xpos[idx].copy(), self.data.xmat[idx].reshape(3, 3).copy()
+
+    def site_position(self, site: str) -> np.ndarray:
+        """World position (3,) of a site [m]."""
+        return self.frame_pose(site)[0]
+
+    def point_jacobian(self, frame: str, point_world: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """World-frame Jacobians (3, nv) of a point fixed to `frame`: linear and angular."""
+        if frame == WORLD_FRAME:
+            return np.zeros((3, self.nv)), np.zeros((3, self.nv))
+        kind, idx = self._frame(frame)
+        body = int(self.model.site_bodyid[idx]) if kind == "site" else idx
+        mujoco.mj_jac(self.model, self.data, self._jacp, self._jacr, np.asarray(point_world, float), body)
+        return self._jacp.copy(), self._jacr.copy()
+
+    def _frame(self, frame: str) -> tuple[str, int]:
+        sid = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_SITE, frame)
+        if sid >= 0:
+            return "site", sid
+        bid = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, frame)
+        if bid >= 0:
+            return "body", bid
+        raise RobotModelError(
+            f"frame {frame!r} is not 'world', a site or a body of {self.spec.mjcf_path.name}"
+        )
