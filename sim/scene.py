@@ -1,0 +1,295 @@
+"""Scenes: a TOML file that composes a MuJoCo model around a robot description.
+
+A scene names the robot (`qpservo/robots/{robot}.xml` + `.toml`, never copied), a
+stage (an MJCF snippet: floor, table, lights), objects (MJCF snippets attached at
+a pose, each with a body `object` and a site `marker`), the cameras and the start
+pose. Snippet paths resolve against the scene file's folder, then `sim/assets/`.
+Copy a file from `sim/scenes/` and edit it to make a new scene.
+
+Cameras are given by position, look-at point and up vector in their parent frame
+(`world` or a body), and a vertical field of view. MuJoCo cameras look along -z
+with y up; `scene_camera_quat` builds that frame: z_cam = -forward,
+x_cam = forward x up (image right), y_cam = z_cam x x_cam.
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+import mujoco
+import numpy as np
+
+from qpservo.errors import InvalidConfigError
+
+SCENES_DIR = Path(__file__).parent / "scenes"
+ASSETS_DIR = Path(__file__).parent / "assets"
+OBJECT_BODY = "object"
+MARKER_SITE = "marker"
+
+
+@dataclass(frozen=True)
+class RobotInfo:
+    """What the sim needs from `qpservo/robots/{name}.toml` plus the scene's `[robot]`.
+
+    Attributes:
+        controlled_joints: joints driven by velocity commands, in command order.
+        velocity_limits_rad_s: |qdot| bound per controlled joint [rad/s].
+        gripper_joints: finger joints (reported in joint_state).
+        gripper_actuator: actuator of the gripper; ctrl `gripper_open_m` / `gripper_closed_m`.
+        tcp_site, fingertip_sites: evaluation sites.
+    """
+
+    name: str
+    mjcf: Path
+    controlled_joints: tuple[str, ...]
+    velocity_limits_rad_s: tuple[float, ...]
+    gripper_joints: tuple[str, ...]
+    gripper_actuator: str
+    gripper_open_m: float
+    gripper_closed_m: float
+    tcp_site: str
+    fingertip_sites: tuple[str, ...]
+
+
+@dataclass(frozen=True)
+class CameraSpec:
+    """A pinhole camera in the scene (pose in `parent`, `world` or a body name) [m, deg, px]."""
+
+    name: str
+    pos: tuple[float, float, float]
+    look_at: tuple[float, float, float]
+    up: tuple[float, float, float]
+    fovy_deg: float
+    width: int
+    height: int
+    parent: str = "world"
+
+
+@dataclass(frozen=True)
+class ObjectSpec:
+    """An MJCF snippet attached at `pos` [m], turned by intrinsic xyz Euler angles
+    `euler_deg`, or, if `face` is given, turned about +z so that its +x points at `face`."""
+
+    name: str
+    mjcf: Path
+    pos: tuple[float, float, float]
+    euler_deg: tuple[float, float, float]
+    face: tuple[float, float, float] | None = None
+
+    def quat(self) -> np.ndarray:
+        """Orientation (w, x, y, z) of the snippet's frame in the world."""
+        if self.face is None:
+            return euler_xyz_quat(self.euler_deg)
+        dx, dy = self.face[0] - self.pos[0], self.face[1] - self.pos[1]
+        return euler_xyz_quat((0.0, 0.0, math.degrees(math.atan2(dy, dx))))
+
+
+@dataclass(frozen=True)
+class Scene:
+    """A parsed scene file. `build_spec()` composes the MuJoCo model."""
+
+    name: str
+    description: str
+    source: Path
+    robot: RobotInfo
+    stage: Path | None
+    cameras: tuple[CameraSpec, ...]
+    objects: tuple[ObjectSpec, ...]
+    start_q: dict[str, float]
+    start_gripper: str
+    timestep_s: float
+
+    def build_spec(self) -> mujoco.MjSpec:
+        """The robot spec with stage, objects and cameras attached; CPU-cheap visuals."""
+        spec = mujoco.MjSpec.from_file(str(self.robot.mjcf))
+        for key in list(spec.keys):  # robot keyframes do not fit once objects add joints
+            spec.delete(key)
+        spec.option.timestep = self.timestep_s
+        spec.visual.quality.shadowsize = 0
+        spec.visual.quality.offsamples = 0
+        spec.visual.global_.offwidth = max([640, *(c.width for c in self.cameras)])
+        spec.visual.global_.offheight = max([480, *(c.height for c in self.cameras)])
+        if self.stage is not None:
+            spec.attach(mujoco.MjSpec.from_file(str(self.stage)), prefix="stage/",
+                        frame=spec.worldbody.add_frame())
+        for obj in self.objects:
+            frame = spec.worldbody.add_frame(pos=list(obj.pos), quat=list(obj.quat()))
+            spec.attach(mujoco.MjSpec.from_file(str(obj.mjcf)), prefix=f"{obj.name}/",
+                        frame=frame)
+        for cam in self.cameras:
+            parent = spec.worldbody if cam.parent == "world" else spec.body(cam.parent)
+            if parent is None:
+                raise InvalidConfigError(
+                    f"scene {self.name}: camera {cam.name} parent {cam.parent!r} is not a body"
+                )
+            parent.add_camera(name=cam.name, pos=list(cam.pos),
+                              quat=list(scene_camera_quat(cam.pos, cam.look_at, cam.up)),
+                              fovy=cam.fovy_deg, resolution=[cam.width, cam.height])
+        return spec
+
+
+def euler_xyz_quat(euler_deg: tuple[float, float, float]) -> np.ndarray:
+    """Quaternion (w, x, y, z) of intrinsic x-y-z Euler angles [deg] (MuJoCo's default)."""
+    quat = np.array([1.0, 0.0, 0.0, 0.0])
+    for axis, angle_deg in enumerate(euler_deg):
+        half = math.radians(angle_deg) / 2.0
+        q_axis = np.zeros(4)
+        q_axis[0] = math.cos(half)
+        q_axis[1 + axis] = math.sin(half)
+        out = np.zeros(4)
+        mujoco.mju_mulQuat(out, quat, q_axis)
+        quat = out
+    return quat
+
+
+def scene_camera_quat(pos: Any, look_at: Any, up: Any) -> np.ndarray:
+    """Quaternion (w, x, y, z) of a MuJoCo camera at `pos` looking at `look_at`."""
+    forward = np.asarray(look_at, float) - np.asarray(pos, float)
+    forward /= np.linalg.norm(forward)
+    right = np.cross(forward, np.asarray(up, float))
+    if np.linalg.norm(right) < 1e-9:
+        raise InvalidConfigError(f"camera up {up} is parallel to its view direction")
+    right /= np.linalg.norm(right)
+    R = np.column_stack([right, np.cross(-forward, right), -forward])
+    quat = np.zeros(4)
+    mujoco.mju_mat2Quat(quat, R.flatten())
+    return quat
+
+
+def list_scenes() -> list[str]:
+    """Names of the built-in scenes."""
+    return sorted(p.stem for p in SCENES_DIR.glob("*.toml"))
+
+
+def scene_path(name_or_file: str | Path) -> Path:
+    """A built-in scene name (`ball-1`) or a path to a scene TOML file."""
+    path = Path(name_or_file)
+    if path.suffix == ".toml" or path.exists():
+        if not path.is_file():
+            raise InvalidConfigError(f"scene file {path} does not exist")
+        return path
+    builtin = SCENES_DIR / f"{name_or_file}.toml"
+    if not builtin.is_file():
+        raise InvalidConfigError(
+            f"unknown scene {name_or_file!r}; built-in scenes: {', '.join(list_scenes())}, "
+            "or give a path to a .toml file"
+        )
+    return builtin
+
+
+def load_scene(name_or_file: str | Path) -> Scene:
+    """Parse a scene file (see module docstring).
+
+    Raises:
+        InvalidConfigError: the file is missing, malformed, or names unknown files.
+    """
+    path = scene_path(name_or_file)
+    try:
+        data = tomllib.loads(path.read_text())
+        return _parse(data, path)
+    except tomllib.TOMLDecodeError as exc:
+        raise InvalidConfigError(f"scene {path}: invalid TOML: {exc}") from exc
+    except (KeyError, TypeError, ValueError) as exc:
+        if isinstance(exc, InvalidConfigError):
+            raise
+        raise InvalidConfigError(f"scene {path}: missing or invalid field: {exc!r}") from exc
+
+
+def _resolve(file: str, scene_file: Path) -> Path:
+    for folder in (scene_file.parent, ASSETS_DIR):
+        candidate = (folder / file).resolve()
+        if candidate.is_file():
+            return candidate
+    raise InvalidConfigError(
+        f"scene {scene_file}: {file} found neither next to the scene nor in {ASSETS_DIR}"
+    )
+
+
+def _vec3(value: Any) -> tuple[float, float, float]:
+    x, y, z = (float(v) for v in value)
+    return (x, y, z)
+
+
+def _load_robot(section: dict[str, Any]) -> RobotInfo:
+    name = str(section["name"])
+    robots = resources.files("qpservo.robots")
+    toml_file = Path(str(robots.joinpath(f"{name}.toml")))
+    if not toml_file.is_file():
+        raise InvalidConfigError(f"unknown robot {name!r}: no qpservo/robots/{name}.toml")
+    desc = tomllib.loads(toml_file.read_text())
+    joints = tuple(desc["controlled_joints"])
+    limits = tuple(float(v) for v in desc["limits"]["velocity_rad_s"])
+    if len(limits) != len(joints):
+        raise InvalidConfigError(
+            f"{toml_file}: {len(limits)} velocity limits for {len(joints)} joints"
+        )
+    return RobotInfo(
+        name=name,
+        mjcf=toml_file.parent / desc["mjcf"],
+        controlled_joints=joints,
+        velocity_limits_rad_s=limits,
+        gripper_joints=tuple(desc.get("gripper_joints", ())),
+        gripper_actuator=str(section.get("gripper_actuator", "")),
+        gripper_open_m=float(desc.get("gripper_open_m", 0.0)),
+        gripper_closed_m=float(desc.get("gripper_closed_m", 0.0)),
+        tcp_site=str(desc["tcp_site"]),
+        fingertip_sites=tuple(desc.get("fingertip_sites", ())),
+    )
+
+
+def _parse(data: dict[str, Any], path: Path) -> Scene:
+    robot = _load_robot(data["robot"])
+    cameras = tuple(
+        CameraSpec(
+            name=str(c["name"]),
+            pos=_vec3(c["pos"]),
+            look_at=_vec3(c["look_at"]),
+            up=_vec3(c.get("up", (0.0, 0.0, 1.0))),
+            fovy_deg=float(c["fovy_deg"]),
+            width=int(c.get("width", 640)),
+            height=int(c.get("height", 480)),
+            parent=str(c.get("parent", "world")),
+        )
+        for c in data["cameras"]
+    )
+    objects = tuple(
+        ObjectSpec(
+            name=str(o["name"]),
+            mjcf=_resolve(str(o["mjcf"]), path),
+            pos=_vec3(o["pos"]),
+            euler_deg=_vec3(o.get("euler_deg", (0.0, 0.0, 0.0))),
+            face=_vec3(o["face"]) if "face" in o else None,
+        )
+        for o in data.get("objects", [])
+    )
+    start = data.get("start", {})
+    start_q = {str(k): float(v) for k, v in start.get("joints", {}).items()}
+    unknown = set(start_q) - set(robot.controlled_joints)
+    if unknown:
+        raise InvalidConfigError(
+            f"scene {path}: start joints {sorted(unknown)} are not controlled joints "
+            f"{list(robot.controlled_joints)}"
+        )
+    gripper = str(start.get("gripper", "open"))
+    if gripper not in ("open", "close"):
+        raise InvalidConfigError(
+            f"scene {path}: start gripper must be open or close, got {gripper!r}"
+        )
+    stage = data.get("stage")
+    return Scene(
+        name=str(data.get("name", path.stem)),
+        description=str(data.get("description", "")),
+        source=path,
+        robot=robot,
+        stage=_resolve(str(stage), path) if stage else None,
+        cameras=cameras,
+        objects=objects,
+        start_q=start_q,
+        start_gripper=gripper,
+        timestep_s=float(data.get("physics", {}).get("timestep_s", 0.002)),
+    )
