@@ -103,6 +103,8 @@ class Scene:
     start_q: dict[str, float]
     start_gripper: str
     timestep_s: float
+    impratio: float = 10.0
+    elliptic_cone: bool = True
 
     def build_spec(self) -> mujoco.MjSpec:
         """The robot spec with stage, objects and cameras attached; CPU-cheap visuals."""
@@ -110,6 +112,9 @@ class Scene:
         for key in list(spec.keys):  # robot keyframes do not fit once objects add joints
             spec.delete(key)
         spec.option.timestep = self.timestep_s
+        spec.option.impratio = self.impratio  # stiff friction: grasped objects do not creep
+        spec.option.cone = (mujoco.mjtCone.mjCONE_ELLIPTIC if self.elliptic_cone
+                            else mujoco.mjtCone.mjCONE_PYRAMIDAL)
         spec.visual.quality.shadowsize = 0
         spec.visual.quality.offsamples = 0
         spec.visual.global_.offwidth = max([640, *(c.width for c in self.cameras)])
@@ -281,6 +286,10 @@ def _parse(data: dict[str, Any], path: Path) -> Scene:
             f"scene {path}: start gripper must be open or close, got {gripper!r}"
         )
     stage = data.get("stage")
+    physics = data.get("physics", {})
+    cone = str(physics.get("cone", "elliptic"))
+    if cone not in ("elliptic", "pyramidal"):
+        raise InvalidConfigError(f"scene {path}: physics.cone must be elliptic or pyramidal")
     return Scene(
         name=str(data.get("name", path.stem)),
         description=str(data.get("description", "")),
@@ -291,5 +300,7 @@ def _parse(data: dict[str, Any], path: Path) -> Scene:
         objects=objects,
         start_q=start_q,
         start_gripper=gripper,
-        timestep_s=float(data.get("physics", {}).get("timestep_s", 0.002)),
+        timestep_s=float(physics.get("timestep_s", 0.002)),
+        impratio=float(physics.get("impratio", 10.0)),
+        elliptic_cone=cone == "elliptic",
     )

@@ -20,7 +20,7 @@
     <body name="object" pos="0 0 0.2252">
       <freejoint/>
       <geom name="ball" type="sphere" size="0.0285" mass="0.04" material="ball"
-            friction="1.2 0.02 0.002" condim="6"/>
+            friction="1.2 0.02 0.002" solref="0.004 1" solimp="0.95 0.99 0.001" condim="6"/>
       <geom name="tape" type="cylinder" size="0.009 0.0015" pos="0.02656 0 0.00712" zaxis="0.966 0 0.259"
             material="tape" contype="0" conaffinity="0" mass="0"/>
       <site name="marker" pos="0 0 0" size="0.003" group="4"/>

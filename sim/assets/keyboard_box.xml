@@ -14,7 +14,7 @@
     <body name="object" pos="0 0 0.0901">
       <freejoint/>
       <geom name="box" type="box" size="0.03 0.02 0.09" mass="0.25" material="box"
-            friction="1.2 0.02 0.002" condim="4"/>
+            friction="1.2 0.02 0.002" solref="0.004 1" solimp="0.95 0.99 0.001" condim="4"/>
       <geom name="tape" type="cylinder" size="0.009 0.0015" pos="0.0315 0 0.065" zaxis="1 0 0"
             material="tape" contype="0" conaffinity="0" mass="0"/>
       <site name="marker" pos="0 0 0.065" size="0.003" group="4"/>

@@ -14,13 +14,13 @@
     <body name="object" pos="0 0 0.001">
       <freejoint/>
       <geom type="cylinder" size="0.06 0.1" pos="0 0 0.1" mass="0.25" material="pitcher"
-            friction="1 0.02 0.002"/>
+            friction="1 0.02 0.002" solref="0.004 1" solimp="0.95 0.99 0.001"/>
       <geom type="capsule" fromto="0.055 0 0.17 0.105 0 0.17" size="0.009" mass="0.01"
             material="pitcher"/>
       <geom type="capsule" fromto="0.055 0 0.05 0.105 0 0.05" size="0.009" mass="0.01"
             material="pitcher"/>
       <geom name="handle" type="capsule" fromto="0.105 0 0.05 0.105 0 0.17" size="0.01" mass="0.03"
-            material="pitcher" friction="1.5 0.02 0.002" condim="4"/>
+            material="pitcher" friction="1.5 0.02 0.002" solref="0.004 1" solimp="0.95 0.99 0.001" condim="4"/>
       <geom name="tape" type="cylinder" size="0.008 0.0015" pos="0.1155 0 0.115" zaxis="1 0 0"
             material="tape" contype="0" conaffinity="0" mass="0"/>
       <site name="marker" pos="0.105 0 0.115" size="0.003" group="4"/>

@@ -10,7 +10,7 @@
   </asset>
   <worldbody>
     <body name="object">
-      <geom name="tape" type="box" size="0.02 0.02 0.0008" pos="0 0 0.0008" material="tape"
+      <geom name="tape" type="box" size="0.03 0.03 0.0008" pos="0 0 0.0008" material="tape"
             contype="0" conaffinity="0"/>
       <site name="marker" pos="0 0 0.021" size="0.003" group="4"/>
     </body>
