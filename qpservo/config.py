@@ -37,6 +37,8 @@ class ControllerConfig:
         position_margin_rad: distance kept from every joint's range.
         fov_margin_px: distance kept between every fingertip feature and the image border.
         fov_gain: fraction of the distance to the field-of-view bound allowed per period.
+        min_fingertip_separation_ratio: image distance between the fingertips kept above
+            this fraction of its value with the fingers parallel to the image plane.
         tolerance_px: each camera's point error counted as reached.
         tolerance_angle_deg: each camera's angle error counted as reached.
         settle_frames: consecutive frames within tolerance to declare convergence.
@@ -59,6 +61,7 @@ class ControllerConfig:
     position_margin_rad: float = 0.05
     fov_margin_px: float = 12.0
     fov_gain: float = 0.5
+    min_fingertip_separation_ratio: float = 0.5
     tolerance_px: float = 2.0
     tolerance_angle_deg: float = 2.0
     settle_frames: int = 5
@@ -72,6 +75,7 @@ class ControllerConfig:
         _check_range(self, "alpha", 0.0, 1.0, low_open=True)
         _check_range(self, "fov_gain", 0.0, 1.0, low_open=True)
         _check_range(self, "posture_gain", 0.0, 1.0)
+        _check_range(self, "min_fingertip_separation_ratio", 0.0, 1.0)
         for name in (
             "solver_eps", "control_period_s", "max_feature_speed_px_s", "max_angle_speed_rad_s",
             "angle_weight_px_per_rad", "tolerance_px", "tolerance_angle_deg", "stall_window_s",

@@ -32,13 +32,14 @@ import qpsolvers
 
 from qpservo.camera import PinholeCamera
 from qpservo.config import ControllerConfig
-from qpservo.errors import InvalidInputError, SolverError
+from qpservo.errors import DegenerateFeatureError, InvalidInputError, SolverError
 from qpservo.features import (
+    check_fingertips,
     measured_stereo_features,
     pixel_error_norms,
     stereo_error,
 )
-from qpservo.limits import AccelerationLimit, FieldOfViewLimit, PositionLimit
+from qpservo.limits import AccelerationLimit, FieldOfViewLimit, FingertipSeparationLimit, PositionLimit
 from qpservo.robot import RobotModel
 from qpservo.status import StatusCode
 from qpservo.tasks import StereoImageTask
@@ -136,6 +137,9 @@ class Controller:
             robot.model, dict(zip(robot.spec.controlled_joints, robot.spec.velocity_limits_rad_s, strict=True))
         )
         self.fov_limit = FieldOfViewLimit(robot, cameras, c.fov_margin_px, c.fov_gain)
+        self.separation_limit = FingertipSeparationLimit(
+            robot, cameras, c.min_fingertip_separation_ratio, c.fov_gain
+        )
         frozen = sorted(set(range(robot.nv)) - set(robot.controlled_dofs.tolist()))
         self.frozen_dofs = mink.DofFreezingTask(robot.model, frozen) if frozen else None
         self.posture_task = mink.PostureTask(robot.model, cost=c.posture_cost, gain=c.posture_gain)
@@ -206,11 +210,15 @@ class Controller:
         if any(px is None for px in observation.fingertips_px):
             return self._brake(v_prev, StatusCode.FEATURE_LOST, np.zeros(0))
         measured = [
-            camera.undistort_pixels(np.asarray(px, dtype=float))
+            camera.undistort_pixels(check_fingertips(px))
             for camera, px in zip(self.cameras, observation.fingertips_px, strict=True)
             if px is not None
         ]
-        error = stereo_error(measured_stereo_features(measured, with_angle), target_s, with_angle)
+        try:
+            s = measured_stereo_features(measured, with_angle)
+        except DegenerateFeatureError:  # fingertips measured on top of each other
+            return self._brake(v_prev, StatusCode.FEATURE_LOST, np.zeros(0))
+        error = stereo_error(s, target_s, with_angle)
         code = self._update_progress(error, target, with_angle)
         if code is not StatusCode.SERVOING:
             return self._brake(v_prev, code, error)
@@ -280,7 +288,7 @@ class Controller:
         constraints = [self.frozen_dofs] if self.frozen_dofs is not None else []
         code = StatusCode.SERVOING
         t0 = time.perf_counter()
-        dq = self._solve(tasks, [*hard, self.fov_limit], constraints)
+        dq = self._solve(tasks, [*hard, self.fov_limit, self.separation_limit], constraints)
         if dq is None:
             code = StatusCode.FOV_RELAXED
             dq = self._solve(tasks, hard, constraints)
@@ -329,6 +337,10 @@ class Controller:
         assert G is not None and h is not None
         if np.any(G @ dq >= h - tol * self.dt_s):
             active.append("fov")
+        G, h = self.separation_limit.compute_qp_inequalities(self.robot.configuration, self.dt_s)
+        assert G is not None and h is not None
+        if np.any(G @ dq >= h - tol * self.dt_s):
+            active.append("separation")
         return tuple(active)
 
     # ---------------------------------------------------------------- commands

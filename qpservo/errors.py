@@ -12,6 +12,10 @@ class InvalidInputError(QPServoError, ValueError):
     """An input (message, observation, argument) has the wrong type, shape or range."""
 
 
+class DegenerateFeatureError(InvalidInputError):
+    """The fingertips coincide in an image: the angle feature is undefined there."""
+
+
 class InvalidCameraError(QPServoError, ValueError):
     """A camera model is unusable (bad intrinsics, singular pose, point behind it)."""
 

@@ -29,7 +29,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from qpservo.camera import PinholeCamera
-from qpservo.errors import InvalidInputError
+from qpservo.errors import DegenerateFeatureError, InvalidInputError
 from qpservo.robot import RobotModel
 
 MIN_FINGERTIP_SEPARATION_PX = 1.0
@@ -50,7 +50,8 @@ def features_per_camera(with_angle: bool) -> int:
     return 3 if with_angle else 2
 
 
-def _check_fingertips(fingertips_px: np.ndarray) -> np.ndarray:
+def check_fingertips(fingertips_px: np.ndarray) -> np.ndarray:
+    """The two fingertip pixels as a finite (2, 2) float array, or InvalidInputError."""
     px = np.asarray(fingertips_px, dtype=float)
     if px.shape != (2, 2):
         raise InvalidInputError(f"fingertip pixels must have shape (2, 2), got {px.shape}")
@@ -66,14 +67,14 @@ def _plus_u_order(px: np.ndarray) -> tuple[int, int]:
 
 def camera_features(fingertips_px: np.ndarray, with_angle: bool) -> np.ndarray:
     """Feature of one camera from its two fingertip pixels: `[u, v]` or `[u, v, theta]`."""
-    px = _check_fingertips(fingertips_px)
+    px = check_fingertips(fingertips_px)
     centre = px.mean(axis=0)
     if not with_angle:
         return centre
     f, other = _plus_u_order(px)
     D = (px[f] - px[other]) / 2.0
     if np.hypot(*D) * 2.0 < MIN_FINGERTIP_SEPARATION_PX:
-        raise InvalidInputError(
+        raise DegenerateFeatureError(
             f"fingertips {px.tolist()} coincide in the image: the angle feature needs them "
             f"at least {MIN_FINGERTIP_SEPARATION_PX} px apart"
         )
@@ -84,7 +85,7 @@ def camera_feature_jacobian(
     fingertips_px: np.ndarray, fingertip_jacobians: np.ndarray, with_angle: bool
 ) -> np.ndarray:
     """Jacobian (2 or 3, nv) of one camera's feature, given d(u, v)/dq of each fingertip (2, 2, nv)."""
-    px = _check_fingertips(fingertips_px)
+    px = check_fingertips(fingertips_px)
     J_centre = fingertip_jacobians.mean(axis=0)
     if not with_angle:
         return J_centre
@@ -93,7 +94,7 @@ def camera_feature_jacobian(
     dD = (fingertip_jacobians[f] - fingertip_jacobians[other]) / 2.0
     norm2 = float(D @ D)
     if 4.0 * norm2 < MIN_FINGERTIP_SEPARATION_PX**2:
-        raise InvalidInputError("fingertips coincide in the image: the angle Jacobian is undefined")
+        raise DegenerateFeatureError("fingertips coincide in the image: the angle Jacobian is undefined")
     J_theta = (D[0] * dD[1] - D[1] * dD[0]) / norm2
     return np.vstack([J_centre, J_theta])
 

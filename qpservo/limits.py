@@ -13,6 +13,11 @@ written here as per-joint velocity boxes `lo <= v <= hi` on the controlled joint
 * `FieldOfViewLimit`: every fingertip stays `margin_px` inside every image, linearised:
   `px + J_px dq` inside the box, approached at `gain` per period, never pushed further
   out when already outside.
+* `FingertipSeparationLimit`: the image distance between the two fingertips stays at
+  least `ratio` of what it would be with the fingers parallel to the image plane
+  (`f L / Z`), i.e. the finger line stays within `acos(ratio)` of every image plane,
+  so neither marker hides behind the other and the angle feature stays defined (the
+  paper assumes this; here it is enforced). Linearised like the field of view.
 """
 
 from __future__ import annotations
@@ -24,7 +29,7 @@ import mink
 import numpy as np
 
 from qpservo.camera import PinholeCamera
-from qpservo.features import project_fingertips
+from qpservo.features import camera_pose_world, project_fingertips
 from qpservo.robot import RobotModel
 
 
@@ -108,4 +113,31 @@ class FieldOfViewLimit(mink.Limit):
                         max(self.gain * (hi - px[k, axis]), 0.0),
                         max(self.gain * (px[k, axis] - lo), 0.0),
                     ]
+        return mink.Constraint(G=np.array(G_rows), h=np.array(h_rows))
+
+
+class FingertipSeparationLimit(mink.Limit):
+    """Keep the fingertips apart in every image: `|a - b| >= ratio f L / Z` (linearised)."""
+
+    name = "separation"
+
+    def __init__(self, robot: RobotModel, cameras: Sequence[PinholeCamera], ratio: float, gain: float) -> None:
+        self.robot = robot
+        self.cameras = tuple(cameras)
+        self.ratio = ratio
+        self.gain = gain
+
+    def compute_qp_inequalities(self, configuration: mink.Configuration, dt: float) -> mink.Constraint:
+        a, b = (self.robot.site_position(s) for s in self.robot.spec.fingertip_sites)
+        G_rows, h_rows = [], []
+        for camera in self.cameras:
+            px, J = project_fingertips(self.robot, camera)
+            p_wc, R_wc = camera_pose_world(self.robot, camera)
+            depth = float(np.mean((R_wc.T @ (np.vstack([a, b]) - p_wc).T)[2]))
+            required = self.ratio * 0.5 * (camera.fx + camera.fy) * np.linalg.norm(a - b) / depth
+            delta = px[0] - px[1]
+            separation = float(np.linalg.norm(delta))
+            # d separation = (delta / |delta|)^T (J_a - J_b) dq  >=  -gain (separation - required)
+            G_rows.append(-(delta / max(separation, 1e-9)) @ (J[0] - J[1]))
+            h_rows.append(max(self.gain * (separation - required), 0.0))
         return mink.Constraint(G=np.array(G_rows), h=np.array(h_rows))
