@@ -1,0 +1,294 @@
+"""The sim's Zenoh node: publishes what the World renders and measures, applies commands.
+
+Per frame `k` (period `1 / rate_hz`): publish the stereo images, `joint_state` and
+`sim/truth` stamped with sim time and `seq = k`, then advance the physics one
+period. Real-time mode paces physics against the wall clock in ~10 ms chunks and
+applies the latest command, holding still once none arrived for `hold_timeout_s`.
+Lockstep mode waits (at most `lockstep_wait_s` of wall time) for a motion command
+with `frame_seq == k`, applies it (or holds) for exactly one period, and goes on,
+so runs repeat exactly. Gripper commands apply at the next physics chunk.
+
+Zenoh callbacks only decode into `_Inbox` and set an event; the loop thread owns
+the World. Camera info is published at 1 Hz and answered by queryables; resets
+are queued by the `sim/reset` queryable and done between frames.
+"""
+
+from __future__ import annotations
+
+import json
+import threading
+import time
+from collections import deque
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import zenoh
+from qpservo_sim.calibration import perturb_camera
+from qpservo_sim.commands import JointCommand, decode_gripper_command, decode_joint_command
+from qpservo_sim.world import STEREO, World
+
+from qpservo.camera import PinholeCamera
+from qpservo.errors import InvalidInputError
+from qpservo.transport import namespace
+
+JSON = zenoh.Encoding.APPLICATION_JSON
+
+
+@dataclass(frozen=True)
+class NodeConfig:
+    """Timing and namespacing of the sim node [s, Hz, mm, deg]."""
+
+    name: str = "panda"
+    rate_hz: float = 30.0
+    lockstep: bool = False
+    hold_timeout_s: float = 0.1
+    lockstep_wait_s: float = 1.0
+    info_period_s: float = 1.0
+    chunk_s: float = 0.01
+    calib_error_mm: float = 0.0
+    calib_error_deg: float = 0.0
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        if not 0.0 < self.rate_hz <= 1000.0:
+            raise InvalidInputError(f"--rate must be in (0, 1000] Hz, got {self.rate_hz}")
+        if self.calib_error_mm < 0.0 or self.calib_error_deg < 0.0:
+            raise InvalidInputError("calibration errors must be >= 0")
+
+
+@dataclass(frozen=True)
+class _Motion:
+    kind: str  # "velocity" | "acceleration"
+    command: JointCommand
+    received_s: float  # time.monotonic()
+
+
+class _Inbox:
+    """What the callbacks hand to the loop thread: the latest motion command, pending
+    gripper actions and rejected inputs. Every method is O(1) under one lock."""
+
+    def __init__(self) -> None:
+        self._lock = threading.Lock()
+        self.wake = threading.Event()
+        self._motion: _Motion | None = None
+        self._gripper: deque[str] = deque(maxlen=16)
+        self._errors: deque[tuple[str, str]] = deque(maxlen=256)
+
+    def put_motion(self, motion: _Motion) -> None:
+        with self._lock:
+            self._motion = motion
+        self.wake.set()
+
+    def put_gripper(self, action: str) -> None:
+        with self._lock:
+            self._gripper.append(action)
+        self.wake.set()
+
+    def put_error(self, key: str, reason: str) -> None:
+        with self._lock:
+            self._errors.append((key, reason))
+        self.wake.set()
+
+    def motion(self) -> _Motion | None:
+        with self._lock:
+            return self._motion
+
+    def take_gripper(self) -> list[str]:
+        with self._lock:
+            actions = list(self._gripper)
+            self._gripper.clear()
+        return actions
+
+    def take_errors(self) -> list[tuple[str, str]]:
+        with self._lock:
+            errors = list(self._errors)
+            self._errors.clear()
+        return errors
+
+
+class SimNode:
+    """Publishers, subscribers and queryables of one simulated robot on a Zenoh session.
+
+    Args:
+        session: an open Zenoh session (the caller closes it after `close()`).
+        world: the World to run; the node owns it from the thread that calls `run`.
+        config: rates, timeouts, namespace, calibration error.
+    """
+
+    def __init__(self, session: zenoh.Session, world: World, config: NodeConfig) -> None:
+        self.world = world
+        self.config = config
+        self.ns = namespace(config.name)
+        self.seq = 0
+        self._inbox = _Inbox()
+        rng = np.random.default_rng(config.seed)
+        self.published_cameras: dict[str, PinholeCamera] = {
+            side: perturb_camera(cam, config.calib_error_mm, config.calib_error_deg, rng)
+            for side, cam in zip(STEREO, world.camera_models(), strict=True)
+        }
+        self._info = {
+            side: json.dumps(cam.to_info()).encode()
+            for side, cam in self.published_cameras.items()
+        }
+        ns, block = self.ns, zenoh.CongestionControl.BLOCK
+        self._image_pub = {
+            s: session.declare_publisher(f"{ns}/camera/{s}/image", congestion_control=block)
+            for s in STEREO
+        }
+        self._info_pub = {
+            s: session.declare_publisher(f"{ns}/camera/{s}/info", encoding=JSON) for s in STEREO
+        }
+        self._state_pub = session.declare_publisher(f"{ns}/joint_state", encoding=JSON,
+                                                    congestion_control=block)
+        self._truth_pub = session.declare_publisher(f"{ns}/sim/truth", encoding=JSON,
+                                                    congestion_control=block)
+        self._error_pub = session.declare_publisher(f"{ns}/errors", encoding=JSON)
+        self._subscribers = [
+            session.declare_subscriber(f"{ns}/command/joint_velocity",
+                                       self._on_motion("velocity", f"{ns}/command/joint_velocity")),
+            session.declare_subscriber(f"{ns}/command/joint_acceleration",
+                                       self._on_motion("acceleration",
+                                                       f"{ns}/command/joint_acceleration")),
+            session.declare_subscriber(f"{ns}/command/gripper", self._on_gripper),
+        ]
+        self._queryables = [
+            session.declare_queryable(f"{ns}/camera/{s}/info", self._answer_info(s)) for s in STEREO
+        ]
+        self._reset_queryable = session.declare_queryable(f"{ns}/sim/reset")
+        self._next_info_s = 0.0
+        self._frame_wall_s = time.monotonic()
+
+    # -- Zenoh callbacks: decode, store, return ----------------------------------------
+    def _on_motion(self, kind: str, key: str) -> Callable[[zenoh.Sample], None]:
+        def callback(sample: zenoh.Sample) -> None:
+            try:
+                cmd = decode_joint_command(sample.payload.to_bytes(), kind, self.world.arm_joints)
+            except InvalidInputError as exc:
+                self._inbox.put_error(key, str(exc))
+                return
+            self._inbox.put_motion(_Motion(kind, cmd, time.monotonic()))
+
+        return callback
+
+    def _on_gripper(self, sample: zenoh.Sample) -> None:
+        try:
+            self._inbox.put_gripper(decode_gripper_command(sample.payload.to_bytes()))
+        except InvalidInputError as exc:
+            self._inbox.put_error(f"{self.ns}/command/gripper", str(exc))
+
+    def _answer_info(self, side: str) -> Callable[[zenoh.Query], None]:
+        key = f"{self.ns}/camera/{side}/info"
+
+        def callback(query: zenoh.Query) -> None:
+            query.reply(key, self._info[side], encoding=JSON)
+
+        return callback
+
+    # -- the loop ------------------------------------------------------------------------
+    def run(self, stop: threading.Event, max_frames: int | None = None) -> None:
+        """Publish and step frames until `stop` is set (or `max_frames` were published)."""
+        period_s = 1.0 / self.config.rate_hz
+        self._frame_wall_s = time.monotonic()
+        published = 0
+        while not stop.is_set() and (max_frames is None or published < max_frames):
+            self._serve_resets()
+            self._publish_info()
+            self._publish_frame()
+            published += 1
+            if self.config.lockstep:
+                self._advance_lockstep(period_s, stop)
+            else:
+                self._advance_realtime(period_s, stop)
+            self.seq += 1
+
+    def _publish_frame(self) -> None:
+        stamp = self.world.time_s
+        for side, image in zip(STEREO, self.world.render_stereo(), strict=True):
+            height, width = image.shape[:2]
+            attachment = {"seq": self.seq, "stamp": stamp, "width": width, "height": height,
+                          "encoding": "rgb8"}
+            self._image_pub[side].put(image.tobytes(), attachment=json.dumps(attachment))
+        state = self.world.joint_state()
+        state["seq"] = self.seq
+        self._state_pub.put(json.dumps(state))
+        truth = self.world.truth()
+        truth["seq"] = self.seq
+        self._truth_pub.put(json.dumps(truth))
+        self._publish_errors()
+
+    def _publish_info(self) -> None:
+        now = time.monotonic()
+        if now < self._next_info_s:
+            return
+        self._next_info_s = now + self.config.info_period_s
+        for side, payload in self._info.items():
+            self._info_pub[side].put(payload)
+
+    def _publish_errors(self) -> None:
+        for key, reason in self._inbox.take_errors():
+            message = {"stamp": self.world.time_s, "key": key, "reason": reason}
+            self._error_pub.put(json.dumps(message))
+
+    def _serve_resets(self) -> None:
+        while (query := self._reset_queryable.try_recv()) is not None:
+            self.world.reset()
+            reply = {"stamp": self.world.time_s, "seq": self.seq, "scene": self.world.scene.name}
+            query.reply(f"{self.ns}/sim/reset", json.dumps(reply), encoding=JSON)
+
+    def _apply(self, motion: _Motion | None) -> None:
+        for action in self._inbox.take_gripper():
+            self.world.set_gripper(action)
+        if motion is None:
+            self.world.hold()
+        elif motion.kind == "velocity":
+            self.world.apply_velocity(motion.command.names, motion.command.values)
+        else:
+            self.world.apply_acceleration(motion.command.names, motion.command.values)
+
+    def _advance_lockstep(self, period_s: float, stop: threading.Event) -> None:
+        deadline = time.monotonic() + self.config.lockstep_wait_s
+        while not stop.is_set():
+            motion = self._inbox.motion()
+            if motion is not None and motion.command.frame_seq == self.seq:
+                break
+            if time.monotonic() >= deadline:
+                motion = None
+                break
+            self._inbox.wake.wait(timeout=0.01)
+            self._inbox.wake.clear()
+            self._publish_errors()
+        else:
+            return
+        self._apply(motion)
+        self.world.step_frame(period_s)
+
+    def _advance_realtime(self, period_s: float, stop: threading.Event) -> None:
+        dt_s = self.world.timestep_s
+        steps = max(1, round(period_s / dt_s))
+        chunk = max(1, round(self.config.chunk_s / dt_s))
+        done = 0
+        while done < steps and not stop.is_set():
+            motion = self._inbox.motion()
+            fresh = motion is not None and (
+                time.monotonic() - motion.received_s <= self.config.hold_timeout_s
+            )
+            self._apply(motion if fresh else None)
+            n = min(chunk, steps - done)
+            self.world.step_frame(n * dt_s)
+            done += n
+            delay_s = self._frame_wall_s + done * dt_s - time.monotonic()
+            if delay_s > 0.0:
+                stop.wait(delay_s)
+        self._frame_wall_s += steps * dt_s
+        if time.monotonic() - self._frame_wall_s > period_s:  # too slow: do not catch up
+            self._frame_wall_s = time.monotonic()
+
+    def close(self) -> None:
+        """Undeclare everything this node declared."""
+        entities: list[Any] = [*self._image_pub.values(), *self._info_pub.values(),
+                               self._state_pub, self._truth_pub, self._error_pub,
+                               *self._subscribers, *self._queryables, self._reset_queryable]
+        for entity in entities:
+            entity.undeclare()
