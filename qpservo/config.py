@@ -49,7 +49,7 @@ class ControllerConfig:
 
     mode: str = "qp"
     solver: str = "osqp"
-    solver_eps: float = 1e-6
+    solver_eps: float = 1e-5
     control_period_s: float = 1.0 / 30.0
     alpha: float = 0.12
     max_feature_speed_px_s: float = 300.0
@@ -60,7 +60,7 @@ class ControllerConfig:
     damping_cost: float = 0.5
     position_margin_rad: float = 0.05
     fov_margin_px: float = 12.0
-    fov_gain: float = 0.5
+    fov_gain: float = 0.2
     min_fingertip_separation_ratio: float = 0.5
     tolerance_px: float = 2.0
     tolerance_angle_deg: float = 2.0

@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import math
 import time
+import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -36,6 +37,7 @@ from qpservo.errors import DegenerateFeatureError, InvalidInputError, SolverErro
 from qpservo.features import (
     check_fingertips,
     measured_stereo_features,
+    model_stereo_features,
     pixel_error_norms,
     stereo_error,
 )
@@ -43,6 +45,13 @@ from qpservo.limits import AccelerationLimit, FieldOfViewLimit, FingertipSeparat
 from qpservo.robot import RobotModel
 from qpservo.status import StatusCode
 from qpservo.tasks import StereoImageTask
+
+# Tolerance options per backend. OSQP (first-order) needs room to reach 1e-5 on these
+# small but stiff problems (pixel-scaled costs); polishing then makes it exact.
+_SOLVER_OPTIONS = {
+    "osqp": lambda eps: {"eps_abs": eps, "eps_rel": eps, "polish": True, "max_iter": 20000},
+    "proxqp": lambda eps: {"eps_abs": eps, "eps_rel": 0.0},
+}
 
 
 @dataclass(frozen=True)
@@ -189,6 +198,7 @@ class Controller:
         self._frames_since_progress = 0
         self._initial_error_norm_px = math.nan
         self._sticky: StatusCode | None = None
+        self._posture_q: np.ndarray | None = None
 
     def reset(self) -> None:
         """Forget the target and the previous command (e.g. after the robot was reset)."""
@@ -222,11 +232,21 @@ class Controller:
         code = self._update_progress(error, target, with_angle)
         if code is not StatusCode.SERVOING:
             return self._brake(v_prev, code, error)
+        if with_angle and not self._angle_defined_in_model():
+            # the model's finger line points at a camera: servo the points this frame
+            error, with_angle = np.delete(error, [2, 5]), False
         task = self._image_tasks[with_angle]
         task.set_error(error)
         if self.config.mode == "pinv":
             return self._finish(self._pinv_velocity(task), v_prev, code, error, 0.0, ())
         return self._solve_qp(task, v_prev, error)
+
+    def _angle_defined_in_model(self) -> bool:
+        try:
+            model_stereo_features(self.robot, self.cameras, with_angle=True)
+        except DegenerateFeatureError:
+            return False
+        return True
 
     def _read_joint_state(self, observation: Observation) -> tuple[np.ndarray, np.ndarray]:
         names = observation.joint_names
@@ -281,8 +301,12 @@ class Controller:
         e = task.compute_error(self.robot.configuration)
         return np.asarray(-(task.gain / self.dt_s) * (np.linalg.pinv(J) @ e))
 
-    def _solve_qp(self, task: StereoImageTask, v_prev: np.ndarray, error: np.ndarray) -> tuple[Command, ControllerStatus]:
-        self.posture_task.set_target(self.robot.configuration.q)
+    def _solve_qp(
+        self, task: StereoImageTask, v_prev: np.ndarray, error: np.ndarray
+    ) -> tuple[Command, ControllerStatus]:
+        if self._posture_q is None:  # the posture the null space keeps: where this target started
+            self._posture_q = self.robot.configuration.q.copy()
+        self.posture_task.set_target(self._posture_q)
         tasks = [task, self.posture_task, self.damping_task]
         hard = [self.velocity_limit, self.acceleration_limit, self.position_limit]
         constraints = [self.frozen_dofs] if self.frozen_dofs is not None else []
@@ -300,14 +324,18 @@ class Controller:
         active = self._active_limits(v, dq)
         return self._finish(v, v_prev, code, error, solve_us, active)
 
-    def _solve(self, tasks: Sequence[mink.Task], limits: Sequence[mink.Limit], constraints: Sequence[mink.Task]) -> np.ndarray | None:
+    def _solve(
+        self, tasks: Sequence[mink.Task], limits: Sequence[mink.Limit], constraints: Sequence[mink.Task]
+    ) -> np.ndarray | None:
         problem = mink.build_ik(
             self.robot.configuration, tasks, self.dt_s, damping=1e-9, limits=limits, constraints=list(constraints)
         )
         eps = self.config.solver_eps
-        options = {"eps_abs": eps, "eps_rel": eps, "polish": True} if self.config.solver == "osqp" else {}
+        options = _SOLVER_OPTIONS.get(self.config.solver, lambda eps: {})(eps)
         try:
-            solution = qpsolvers.solve_problem(problem, solver=self.config.solver, **options)
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")  # qpsolvers warns on dense->sparse and inexact exits
+                solution = qpsolvers.solve_problem(problem, solver=self.config.solver, **options)
         except Exception:  # a backend error is a failed solve, never a crash
             return None
         if not solution.found or solution.x is None or not np.all(np.isfinite(solution.x)):

@@ -13,7 +13,10 @@ from qpservo.robot import RobotModel, RobotSpec
 START_Q = np.array([0.0, -0.3, 0.0, -2.2, 0.0, 1.9, 0.785])
 
 
-def look_at(position: np.ndarray, target: np.ndarray, up: np.ndarray = np.array([0.0, 0.0, 1.0])) -> np.ndarray:
+Z_UP = np.array([0.0, 0.0, 1.0])
+
+
+def look_at(position: np.ndarray, target: np.ndarray, up: np.ndarray = Z_UP) -> np.ndarray:
     """T_world_cam of an optical frame (x right, y down, z forward) at `position` looking at `target`."""
     z = target - position
     z = z / np.linalg.norm(z)

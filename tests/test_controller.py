@@ -26,9 +26,9 @@ def visible_q(world: KinematicWorld, rng: np.random.Generator, spread: float) ->
         q = np.clip(START_Q + rng.uniform(-spread, spread, 7), model.q_min + 0.1, model.q_max - 0.1)
         model.set_controlled_positions(q)
         pxs = [project_fingertips(model, cam)[0] for cam in world.cameras]
-        if all(cam.contains(px, margin_px=40).all() for cam, px in zip(world.cameras, pxs, strict=True)):
-            if all(abs(px[0, 0] - px[1, 0]) > 8 for px in pxs):
-                return q
+        inside = all(cam.contains(px, margin_px=40).all() for cam, px in zip(world.cameras, pxs, strict=True))
+        if inside and all(abs(px[0, 0] - px[1, 0]) > 8 for px in pxs):
+            return q
 
 
 def target_from(world: KinematicWorld, q_goal: np.ndarray, with_angle: bool, tol_px: float) -> StereoTarget:
@@ -39,7 +39,10 @@ def target_from(world: KinematicWorld, q_goal: np.ndarray, with_angle: bool, tol
     return StereoTarget(tuple(feats[0][:2]), tuple(feats[1][:2]), angle, tolerance_px=tol_px)
 
 
-def run(world: KinematicWorld, controller: Controller, frames: int) -> tuple[list[ControllerStatus], list[np.ndarray], list[np.ndarray]]:
+Run = tuple[list[ControllerStatus], list[np.ndarray], list[np.ndarray]]
+
+
+def run(world: KinematicWorld, controller: Controller, frames: int) -> Run:
     statuses, qs, vs = [], [], []
     for _ in range(frames):
         command, status = controller.step(world.observe())
