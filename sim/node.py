@@ -6,7 +6,8 @@ period. Real-time mode paces physics against the wall clock in ~10 ms chunks and
 applies the latest command, holding still once none arrived for `hold_timeout_s`.
 Lockstep mode waits (at most `lockstep_wait_s` of wall time) for a motion command
 with `frame_seq == k`, applies it (or holds) for exactly one period, and goes on,
-so runs repeat exactly. Gripper commands apply at the next physics chunk.
+so runs repeat exactly. Gripper commands apply at the next physics chunk; in
+lockstep, one sent before frame k's motion command applies with it.
 
 Zenoh callbacks only decode into `_Inbox` and set an event; the loop thread owns
 the World. Camera info is published at 1 Hz and answered by queryables; resets
@@ -145,14 +146,15 @@ class SimNode:
         self._truth_pub = session.declare_publisher(f"{ns}/sim/truth", encoding=JSON,
                                                     congestion_control=block)
         self._error_pub = session.declare_publisher(f"{ns}/errors", encoding=JSON)
-        self._subscribers = [
-            session.declare_subscriber(f"{ns}/command/joint_velocity",
-                                       self._on_motion("velocity", f"{ns}/command/joint_velocity")),
-            session.declare_subscriber(f"{ns}/command/joint_acceleration",
-                                       self._on_motion("acceleration",
-                                                       f"{ns}/command/joint_acceleration")),
-            session.declare_subscriber(f"{ns}/command/gripper", self._on_gripper),
-        ]
+        # One subscriber for every command key: Zenoh then runs its callbacks in arrival
+        # order, so a gripper command sent before a frame's velocity command applies
+        # with it (separate subscribers may run on different threads, reordered).
+        self._handlers: dict[str, Callable[[bytes], None]] = {
+            f"{ns}/command/joint_velocity": self._on_motion("velocity"),
+            f"{ns}/command/joint_acceleration": self._on_motion("acceleration"),
+            f"{ns}/command/gripper": self._on_gripper,
+        }
+        self._subscriber = session.declare_subscriber(f"{ns}/command/**", self._on_command)
         self._queryables = [
             session.declare_queryable(f"{ns}/camera/{s}/info", self._answer_info(s)) for s in STEREO
         ]
@@ -161,22 +163,25 @@ class SimNode:
         self._frame_wall_s = time.monotonic()
 
     # -- Zenoh callbacks: decode, store, return ----------------------------------------
-    def _on_motion(self, kind: str, key: str) -> Callable[[zenoh.Sample], None]:
-        def callback(sample: zenoh.Sample) -> None:
-            try:
-                cmd = decode_joint_command(sample.payload.to_bytes(), kind, self.world.arm_joints)
-            except InvalidInputError as exc:
-                self._inbox.put_error(key, str(exc))
-                return
+    def _on_command(self, sample: zenoh.Sample) -> None:
+        key = str(sample.key_expr)
+        handler = self._handlers.get(key)
+        if handler is None:
+            return  # not a command the sim knows (another node's key)
+        try:
+            handler(sample.payload.to_bytes())
+        except InvalidInputError as exc:
+            self._inbox.put_error(key, str(exc))
+
+    def _on_motion(self, kind: str) -> Callable[[bytes], None]:
+        def handle(payload: bytes) -> None:
+            cmd = decode_joint_command(payload, kind, self.world.arm_joints)
             self._inbox.put_motion(_Motion(kind, cmd, time.monotonic()))
 
-        return callback
+        return handle
 
-    def _on_gripper(self, sample: zenoh.Sample) -> None:
-        try:
-            self._inbox.put_gripper(decode_gripper_command(sample.payload.to_bytes()))
-        except InvalidInputError as exc:
-            self._inbox.put_error(f"{self.ns}/command/gripper", str(exc))
+    def _on_gripper(self, payload: bytes) -> None:
+        self._inbox.put_gripper(decode_gripper_command(payload))
 
     def _answer_info(self, side: str) -> Callable[[zenoh.Query], None]:
         key = f"{self.ns}/camera/{side}/info"
@@ -289,6 +294,6 @@ class SimNode:
         """Undeclare everything this node declared."""
         entities: list[Any] = [*self._image_pub.values(), *self._info_pub.values(),
                                self._state_pub, self._truth_pub, self._error_pub,
-                               *self._subscribers, *self._queryables, self._reset_queryable]
+                               self._subscriber, *self._queryables, self._reset_queryable]
         for entity in entities:
             entity.undeclare()

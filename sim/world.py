@@ -239,8 +239,13 @@ class World:
         return self.data.site(name).xpos.copy()
 
     def truth(self) -> dict[str, Any]:
-        """Ground truth (INTERFACE `sim/truth` without `seq`): q, TCP and object markers."""
+        """Ground truth (INTERFACE `sim/truth` without `seq`): q, TCP, object markers, and
+        (an extension) the fingertip marker sites, `fingertips: {site: {world, px}}`."""
         tcp = self.site_world(self.scene.robot.tcp_site)
+        fingertips = {}
+        for site in self.scene.robot.fingertip_sites:
+            p_world = self.site_world(site)
+            fingertips[site] = {"world": p_world.tolist(), "px": self.project(p_world)}
         objects = {}
         for name in self.object_names:
             marker = self.site_world(f"{name}/{MARKER_SITE}")
@@ -254,6 +259,7 @@ class World:
             "q": self.data.qpos[self._qadr].tolist(),
             "tcp_world": tcp.tolist(),
             "tcp_px": self.project(tcp),
+            "fingertips": fingertips,
             "objects": objects,
         }
 
