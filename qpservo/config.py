@@ -34,6 +34,8 @@ class ControllerConfig:
         posture_cost: weight of the posture task that keeps the null space near the start.
         posture_gain: fraction of the posture error corrected per period.
         damping_cost: weight of joint-velocity damping [px per rad].
+        lm_damping: Levenberg-Marquardt damping of the image task (mink), scaled by the
+            squared step error: tames joint speeds near singular, out-of-reach targets.
         position_margin_rad: distance kept from every joint's range.
         fov_margin_px: distance kept between every fingertip feature and the image border.
         fov_gain: fraction of the distance to the field-of-view bound allowed per period.
@@ -58,6 +60,7 @@ class ControllerConfig:
     posture_cost: float = 0.05
     posture_gain: float = 0.02
     damping_cost: float = 0.5
+    lm_damping: float = 1.0
     position_margin_rad: float = 0.05
     fov_margin_px: float = 12.0
     fov_gain: float = 0.2
@@ -82,7 +85,7 @@ class ControllerConfig:
         ):
             _check_range(self, name, 0.0, math.inf, low_open=True)
         for name in (
-            "posture_cost", "damping_cost", "position_margin_rad", "fov_margin_px",
+            "posture_cost", "damping_cost", "lm_damping", "position_margin_rad", "fov_margin_px",
             "stall_min_improvement_px", "stall_min_improvement_frac",
         ):
             _check_range(self, name, 0.0, math.inf)

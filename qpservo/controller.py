@@ -162,6 +162,7 @@ class Controller:
                 max_step_px=c.max_feature_speed_px_s * self.dt_s,
                 max_step_rad=c.max_angle_speed_rad_s * self.dt_s,
                 angle_weight_px_per_rad=c.angle_weight_px_per_rad,
+                lm_damping=c.lm_damping,
             )
             for with_angle in (False, True)
         }
