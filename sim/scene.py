@@ -30,6 +30,8 @@ SCENES_DIR = Path(__file__).parent / "scenes"
 ASSETS_DIR = Path(__file__).parent / "assets"
 OBJECT_BODY = "object"
 MARKER_SITE = "marker"
+DEFAULT_QUALITY = (("shadowsize", 0), ("offsamples", 0), ("numslices", 16), ("numstacks", 8))
+"""`<visual><quality>` for CPU rendering: no shadows, no multisampling, coarser spheres."""
 
 
 @dataclass(frozen=True)
@@ -105,6 +107,7 @@ class Scene:
     timestep_s: float
     impratio: float = 10.0
     elliptic_cone: bool = True
+    quality: tuple[tuple[str, int], ...] = DEFAULT_QUALITY
 
     def build_spec(self) -> mujoco.MjSpec:
         """The robot spec with stage, objects and cameras attached; CPU-cheap visuals."""
@@ -115,8 +118,8 @@ class Scene:
         spec.option.impratio = self.impratio  # stiff friction: grasped objects do not creep
         spec.option.cone = (mujoco.mjtCone.mjCONE_ELLIPTIC if self.elliptic_cone
                             else mujoco.mjtCone.mjCONE_PYRAMIDAL)
-        spec.visual.quality.shadowsize = 0
-        spec.visual.quality.offsamples = 0
+        for key, value in self.quality:
+            setattr(spec.visual.quality, key, value)
         spec.visual.global_.offwidth = max([640, *(c.width for c in self.cameras)])
         spec.visual.global_.offheight = max([480, *(c.height for c in self.cameras)])
         if self.stage is not None:
@@ -286,6 +289,13 @@ def _parse(data: dict[str, Any], path: Path) -> Scene:
             f"scene {path}: start gripper must be open or close, got {gripper!r}"
         )
     stage = data.get("stage")
+    quality = dict(DEFAULT_QUALITY) | {str(k): int(v) for k, v in data.get("render", {}).items()}
+    unknown_quality = set(quality) - set(dict(DEFAULT_QUALITY))
+    if unknown_quality:
+        raise InvalidConfigError(
+            f"scene {path}: unknown [render] keys {sorted(unknown_quality)}; "
+            f"known: {[k for k, _ in DEFAULT_QUALITY]}"
+        )
     physics = data.get("physics", {})
     cone = str(physics.get("cone", "elliptic"))
     if cone not in ("elliptic", "pyramidal"):
@@ -303,4 +313,5 @@ def _parse(data: dict[str, Any], path: Path) -> Scene:
         timestep_s=float(physics.get("timestep_s", 0.002)),
         impratio=float(physics.get("impratio", 10.0)),
         elliptic_cone=cone == "elliptic",
+        quality=tuple(quality.items()),
     )

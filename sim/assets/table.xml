@@ -1,13 +1,12 @@
 <!--
   The Panda's stage: a floor, the table the robot is bolted to (top surface at
   z = 0, the robot base at the world origin facing +x) and shadowless lights.
+  No textures: on the CPU renderer a textured floor costs more than the whole robot.
   Scenes attach it at the world origin. Primitive geometry only: CPU rendering.
 -->
 <mujoco model="table">
   <asset>
-    <texture name="floor" type="2d" builtin="checker" rgb1="0.32 0.34 0.36" rgb2="0.28 0.30 0.32"
-             width="256" height="256"/>
-    <material name="floor" texture="floor" texrepeat="6 6" specular="0"/>
+    <material name="floor" rgba="0.30 0.32 0.34 1" specular="0"/>
     <material name="table" rgba="0.55 0.42 0.30 1" specular="0.05"/>
     <material name="wall" rgba="0.62 0.66 0.70 1" specular="0"/>
   </asset>
