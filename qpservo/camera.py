@@ -39,6 +39,23 @@ def _as_matrix(value: Any, shape: tuple[int, ...], name: str) -> np.ndarray:
     return array
 
 
+def look_at(position: np.ndarray, target: np.ndarray, up: np.ndarray | None = None) -> np.ndarray:
+    """Pose (4x4) of an optical frame at `position` whose z axis looks at `target`.
+
+    x points right and y down in the image, with `up` (default world +z) up.
+    """
+    up = np.array([0.0, 0.0, 1.0]) if up is None else np.asarray(up, dtype=float)
+    z = np.asarray(target, dtype=float) - np.asarray(position, dtype=float)
+    x = np.cross(z, up)
+    if np.linalg.norm(z) < 1e-12 or np.linalg.norm(x) < 1e-12:
+        raise InvalidCameraError("look_at needs distinct position and target, not along `up`")
+    z, x = z / np.linalg.norm(z), x / np.linalg.norm(x)
+    T = np.eye(4)
+    T[:3, :3] = np.column_stack([x, np.cross(z, x), z])
+    T[:3, 3] = position
+    return T
+
+
 def validate_pose(T: np.ndarray, name: str, tol: float = 1e-6) -> np.ndarray:
     """Check that `T` is a 4x4 rigid transform (orthonormal, det +1, last row 0 0 0 1)."""
     T = _as_matrix(T, (4, 4), name)

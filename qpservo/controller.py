@@ -33,11 +33,11 @@ import qpsolvers
 
 from qpservo.camera import PinholeCamera
 from qpservo.config import ControllerConfig
-from qpservo.errors import DegenerateFeatureError, InvalidInputError, SolverError
+from qpservo.errors import DegenerateFeatureError, InvalidCameraError, InvalidInputError, SolverError
 from qpservo.features import (
+    StereoView,
     check_fingertips,
     measured_stereo_features,
-    model_stereo_features,
     pixel_error_norms,
     stereo_error,
 )
@@ -145,18 +145,17 @@ class Controller:
         self.velocity_limit = mink.VelocityLimit(
             robot.model, dict(zip(robot.spec.controlled_joints, robot.spec.velocity_limits_rad_s, strict=True))
         )
-        self.fov_limit = FieldOfViewLimit(robot, cameras, c.fov_margin_px, c.fov_gain)
-        self.separation_limit = FingertipSeparationLimit(
-            robot, cameras, c.min_fingertip_separation_ratio, c.fov_gain
-        )
+        self.hard_limits: tuple[mink.Limit, ...] = (self.velocity_limit, self.acceleration_limit, self.position_limit)
+        self.view = StereoView(robot, cameras)
+        self.fov_limit = FieldOfViewLimit(self.view, c.fov_margin_px, c.fov_gain)
+        self.separation_limit = FingertipSeparationLimit(self.view, c.min_fingertip_separation_ratio, c.fov_gain)
         frozen = sorted(set(range(robot.nv)) - set(robot.controlled_dofs.tolist()))
         self.frozen_dofs = mink.DofFreezingTask(robot.model, frozen) if frozen else None
         self.posture_task = mink.PostureTask(robot.model, cost=c.posture_cost, gain=c.posture_gain)
         self.damping_task = mink.DampingTask(robot.model, cost=c.damping_cost)
         self._image_tasks = {
             with_angle: StereoImageTask(
-                robot,
-                cameras,
+                self.view,
                 with_angle,
                 alpha=c.alpha,
                 max_step_px=c.max_feature_speed_px_s * self.dt_s,
@@ -166,6 +165,7 @@ class Controller:
             )
             for with_angle in (False, True)
         }
+        self.image_task_in_use = self._image_tasks[False]
         self.target: StereoTarget | None = None
         self._target_s: np.ndarray | None = None
         self._v_prev: np.ndarray | None = None
@@ -233,10 +233,14 @@ class Controller:
         code = self._update_progress(error, target, with_angle)
         if code is not StatusCode.SERVOING:
             return self._brake(v_prev, code, error)
+        try:
+            self.view.update()
+        except InvalidCameraError:  # the model puts a fingertip behind a camera: no Jacobian
+            return self._brake(v_prev, StatusCode.QP_FAILED, error)
         if with_angle and not self._angle_defined_in_model():
             # the model's finger line points at a camera: servo the points this frame
             error, with_angle = np.delete(error, [2, 5]), False
-        task = self._image_tasks[with_angle]
+        task = self.image_task_in_use = self._image_tasks[with_angle]
         task.set_error(error)
         if self.config.mode == "pinv":
             return self._finish(self._pinv_velocity(task), v_prev, code, error, 0.0, ())
@@ -244,7 +248,7 @@ class Controller:
 
     def _angle_defined_in_model(self) -> bool:
         try:
-            model_stereo_features(self.robot, self.cameras, with_angle=True)
+            self.view.features(with_angle=True)
         except DegenerateFeatureError:
             return False
         return True
@@ -309,7 +313,7 @@ class Controller:
             self._posture_q = self.robot.configuration.q.copy()
         self.posture_task.set_target(self._posture_q)
         tasks = [task, self.posture_task, self.damping_task]
-        hard = [self.velocity_limit, self.acceleration_limit, self.position_limit]
+        hard = list(self.hard_limits)
         constraints = [self.frozen_dofs] if self.frozen_dofs is not None else []
         code = StatusCode.SERVOING
         t0 = time.perf_counter()

@@ -25,6 +25,7 @@ camera origin on `F`; zero for a camera fixed in the world), so
 from __future__ import annotations
 
 from collections.abc import Sequence
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -108,32 +109,66 @@ def camera_pose_world(robot: RobotModel, camera: PinholeCamera) -> tuple[np.ndar
 
 def project_fingertips(robot: RobotModel, camera: PinholeCamera) -> tuple[np.ndarray, np.ndarray]:
     """Model pixels (2, 2) of the fingertip sites and their Jacobians d(u, v)/dq (2, 2, nv)."""
+    px, J, _ = _fingertips_in_camera(robot, camera)
+    return px, J
+
+
+def _fingertips_in_camera(robot: RobotModel, camera: PinholeCamera) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Pixels (2, 2), pixel Jacobians (2, 2, nv) and optical-frame points (2, 3) of the fingertips."""
     p_wc, R_wc = camera_pose_world(robot, camera)
     J_cam_lin, J_cam_ang = robot.point_jacobian(camera.parent_frame, p_wc)
     px = np.empty((2, 2))
     J = np.empty((2, 2, robot.nv))
+    P_cam = np.empty((2, 3))
     for k, site in enumerate(robot.spec.fingertip_sites):
         P_w = robot.site_position(site)
         J_P, _ = robot.point_jacobian(site, P_w)
-        P_c = R_wc.T @ (P_w - p_wc)
+        P_cam[k] = R_wc.T @ (P_w - p_wc)
         dPc_dq = R_wc.T @ (J_P - J_cam_lin + skew(P_w - p_wc) @ J_cam_ang)
-        px[k] = camera.project(P_c)
-        J[k] = camera.projection_jacobian(P_c) @ dPc_dq
-    return px, J
+        px[k] = camera.project(P_cam[k])
+        J[k] = camera.projection_jacobian(P_cam[k]) @ dPc_dq
+    return px, J, P_cam
+
+
+@dataclass(frozen=True)
+class CameraView:
+    """The model's fingertips in one camera: pixels (2, 2), Jacobians (2, 2, nv), optical points (2, 3)."""
+
+    camera: PinholeCamera
+    px: np.ndarray
+    J: np.ndarray
+    P_cam: np.ndarray
+
+
+class StereoView:
+    """The model's fingertips in every camera at the robot's configuration, computed once
+    per control period (`update`) and shared by the image task and the image limits."""
+
+    def __init__(self, robot: RobotModel, cameras: Sequence[PinholeCamera]) -> None:
+        self.robot = robot
+        self.cameras = tuple(cameras)
+        self.views: tuple[CameraView, ...] = ()
+
+    def update(self) -> None:
+        """Recompute after the robot's configuration changed."""
+        self.views = tuple(CameraView(cam, *_fingertips_in_camera(self.robot, cam)) for cam in self.cameras)
+
+    def features(self, with_angle: bool) -> tuple[np.ndarray, np.ndarray]:
+        """Model features `s` (k,) and their Jacobian `ds/dq` (k, nv)."""
+        if not self.views:
+            raise InvalidInputError("StereoView has not been updated at this configuration")
+        s = np.concatenate([camera_features(v.px, with_angle) for v in self.views])
+        J = np.vstack([camera_feature_jacobian(v.px, v.J, with_angle) for v in self.views])
+        return s, J
 
 
 def model_stereo_features(
     robot: RobotModel, cameras: Sequence[PinholeCamera], with_angle: bool
-) -> tuple[np.ndarray, np.ndarray, list[np.ndarray], list[np.ndarray]]:
-    """Model features `s` (k,), Jacobian `ds/dq` (k, nv), and per-camera fingertip pixels and Jacobians."""
-    values, rows, all_px, all_J = [], [], [], []
-    for camera in cameras:
-        px, J = project_fingertips(robot, camera)
-        values.append(camera_features(px, with_angle))
-        rows.append(camera_feature_jacobian(px, J, with_angle))
-        all_px.append(px)
-        all_J.append(J)
-    return np.concatenate(values), np.vstack(rows), all_px, all_J
+) -> tuple[np.ndarray, np.ndarray]:
+    """Model features `s` (k,) and Jacobian `ds/dq` (k, nv) at the robot's configuration."""
+    view = StereoView(robot, cameras)
+    view.update()
+    return view.features(with_angle)
 
 
 def measured_stereo_features(fingertips_px: Sequence[np.ndarray], with_angle: bool) -> np.ndarray:

@@ -23,13 +23,11 @@ written here as per-joint velocity boxes `lo <= v <= hi` on the controlled joint
 from __future__ import annotations
 
 import abc
-from collections.abc import Sequence
 
 import mink
 import numpy as np
 
-from qpservo.camera import PinholeCamera
-from qpservo.features import camera_pose_world, project_fingertips
+from qpservo.features import StereoView
 from qpservo.robot import RobotModel
 
 
@@ -91,27 +89,22 @@ class FieldOfViewLimit(mink.Limit):
 
     name = "fov"
 
-    def __init__(
-        self, robot: RobotModel, cameras: Sequence[PinholeCamera], margin_px: float, gain: float
-    ) -> None:
-        self.robot = robot
-        self.cameras = tuple(cameras)
+    def __init__(self, view: StereoView, margin_px: float, gain: float) -> None:
+        self.view = view
         self.margin_px = margin_px
         self.gain = gain
 
     def compute_qp_inequalities(self, configuration: mink.Configuration, dt: float) -> mink.Constraint:
         G_rows, h_rows = [], []
-        for camera in self.cameras:
-            px, J = project_fingertips(self.robot, camera)
+        for v in self.view.views:
             lo = -0.5 + self.margin_px
-            hi_u = camera.width - 0.5 - self.margin_px
-            hi_v = camera.height - 0.5 - self.margin_px
+            hi = np.array([v.camera.width, v.camera.height]) - 0.5 - self.margin_px
             for k in range(2):
-                for axis, hi in ((0, hi_u), (1, hi_v)):
-                    G_rows += [J[k, axis], -J[k, axis]]
+                for axis in range(2):
+                    G_rows += [v.J[k, axis], -v.J[k, axis]]
                     h_rows += [
-                        max(self.gain * (hi - px[k, axis]), 0.0),
-                        max(self.gain * (px[k, axis] - lo), 0.0),
+                        max(self.gain * (hi[axis] - v.px[k, axis]), 0.0),
+                        max(self.gain * (v.px[k, axis] - lo), 0.0),
                     ]
         return mink.Constraint(G=np.array(G_rows), h=np.array(h_rows))
 
@@ -121,23 +114,20 @@ class FingertipSeparationLimit(mink.Limit):
 
     name = "separation"
 
-    def __init__(self, robot: RobotModel, cameras: Sequence[PinholeCamera], ratio: float, gain: float) -> None:
-        self.robot = robot
-        self.cameras = tuple(cameras)
+    def __init__(self, view: StereoView, ratio: float, gain: float) -> None:
+        self.view = view
         self.ratio = ratio
         self.gain = gain
 
     def compute_qp_inequalities(self, configuration: mink.Configuration, dt: float) -> mink.Constraint:
-        a, b = (self.robot.site_position(s) for s in self.robot.spec.fingertip_sites)
         G_rows, h_rows = [], []
-        for camera in self.cameras:
-            px, J = project_fingertips(self.robot, camera)
-            p_wc, R_wc = camera_pose_world(self.robot, camera)
-            depth = float(np.mean((R_wc.T @ (np.vstack([a, b]) - p_wc).T)[2]))
-            required = self.ratio * 0.5 * (camera.fx + camera.fy) * np.linalg.norm(a - b) / depth
-            delta = px[0] - px[1]
+        for v in self.view.views:
+            length_m = float(np.linalg.norm(v.P_cam[0] - v.P_cam[1]))
+            focal_px = 0.5 * (v.camera.fx + v.camera.fy)
+            required = self.ratio * focal_px * length_m / float(np.mean(v.P_cam[:, 2]))
+            delta = v.px[0] - v.px[1]
             separation = float(np.linalg.norm(delta))
             # d separation = (delta / |delta|)^T (J_a - J_b) dq  >=  -gain (separation - required)
-            G_rows.append(-(delta / max(separation, 1e-9)) @ (J[0] - J[1]))
+            G_rows.append(-(delta / max(separation, 1e-9)) @ (v.J[0] - v.J[1]))
             h_rows.append(max(self.gain * (separation - required), 0.0))
         return mink.Constraint(G=np.array(G_rows), h=np.array(h_rows))

@@ -13,15 +13,11 @@ path at bounded speed instead of saturating joint velocity limits.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
-
 import mink
 import numpy as np
 
-from qpservo.camera import PinholeCamera
 from qpservo.errors import InvalidInputError
-from qpservo.features import features_per_camera, model_stereo_features, pixel_error_norms
-from qpservo.robot import RobotModel
+from qpservo.features import StereoView, features_per_camera, pixel_error_norms
 
 
 class StereoImageTask(mink.Task):
@@ -34,8 +30,7 @@ class StereoImageTask(mink.Task):
 
     def __init__(
         self,
-        robot: RobotModel,
-        cameras: Sequence[PinholeCamera],
+        view: StereoView,
         with_angle: bool,
         alpha: float,
         max_step_px: float,
@@ -44,12 +39,11 @@ class StereoImageTask(mink.Task):
         lm_damping: float = 0.0,
     ) -> None:
         per = features_per_camera(with_angle)
-        cost = np.ones(per * len(cameras))
+        cost = np.ones(per * len(view.cameras))
         if with_angle:
             cost[2::3] = angle_weight_px_per_rad
         super().__init__(cost=cost, gain=alpha, lm_damping=lm_damping)
-        self.robot = robot
-        self.cameras = tuple(cameras)
+        self.view = view
         self.with_angle = with_angle
         self.alpha = alpha
         self.max_step_px = max_step_px
@@ -81,6 +75,5 @@ class StereoImageTask(mink.Task):
         return self._error
 
     def compute_jacobian(self, configuration: mink.Configuration) -> np.ndarray:
-        """`ds/dq` (k, nv) of the model features at the robot's configuration."""
-        _, J, _, _ = model_stereo_features(self.robot, self.cameras, self.with_angle)
-        return J
+        """`ds/dq` (k, nv) of the model features (the view must be updated at `configuration`)."""
+        return self.view.features(self.with_angle)[1]

@@ -7,7 +7,7 @@ import math
 
 import numpy as np
 import pytest
-from kinematic_world import START_Q, KinematicWorld
+from qpservo_sim.kinematic import START_Q, KinematicWorld
 
 from qpservo.config import ControllerConfig
 from qpservo.controller import Controller, ControllerStatus, StereoTarget

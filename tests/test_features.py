@@ -3,9 +3,9 @@ for cameras fixed in the world and cameras carried by the robot."""
 
 import numpy as np
 import pytest
-from kinematic_world import look_at, stereo_cameras
+from qpservo_sim.kinematic import stereo_cameras
 
-from qpservo.camera import PinholeCamera
+from qpservo.camera import PinholeCamera, look_at
 from qpservo.errors import InvalidInputError
 from qpservo.features import (
     camera_features,
@@ -81,7 +81,7 @@ def test_feature_jacobian_matches_finite_differences(robot: RobotModel, with_ang
         if not usable(robot, q, cameras):
             continue
         robot.set_controlled_positions(q)
-        _, J, _, _ = model_stereo_features(robot, cameras, with_angle)
+        _, J = model_stereo_features(robot, cameras, with_angle)
         J = J[:, robot.controlled_dofs]
         J_fd = fd_jacobian(robot, q, cameras, with_angle)
         assert np.linalg.norm(J - J_fd) <= 1e-6 * np.linalg.norm(J), (q, J - J_fd)
@@ -94,8 +94,8 @@ def test_carried_cameras_move_with_the_robot(robot: RobotModel) -> None:
     q = np.array([0.0, 0.3, 0.0, -1.5, 0.0, 1.8, 0.8])
     assert usable(robot, q, carried)
     robot.set_controlled_positions(q)
-    _, J_fixed, _, _ = model_stereo_features(robot, fixed, False)
-    _, J_carried, _, _ = model_stereo_features(robot, carried, False)
+    _, J_fixed = model_stereo_features(robot, fixed, False)
+    _, J_carried = model_stereo_features(robot, carried, False)
     joint1 = robot.controlled_dofs[0]
     assert np.linalg.norm(J_carried[:, joint1]) < 1e-9 < np.linalg.norm(J_fixed[:, joint1])
 

@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
-from kinematic_world import KinematicWorld, stereo_cameras
+from qpservo_sim.kinematic import KinematicWorld, stereo_cameras
 
 from qpservo.config import ControllerConfig
 from qpservo.controller import Controller, Observation, StereoTarget

@@ -10,8 +10,8 @@
     fingertip_left   centre of the left finger's marker (outer face of the pad)
     fingertip_right  centre of the right finger's marker
   The markers are bright yellow spheres on black fingers, like the paper's taped
-  fingertips; the midpoint of the two marker centres is the TCP when the fingers
-  are symmetric. Joint velocity and acceleration limits live in panda.toml.
+  fingertips; the midpoint of the two marker centres lies on the TCP axis, 0.25 mm
+  beyond it (pad centre at hand z 0.10365 vs the published TCP 0.1034). Joint velocity and acceleration limits live in panda.toml.
 
   Actuators: position servos (Menagerie gains) the sim drives with an integrated
   velocity reference, and one gripper servo on the finger tendon (metres of

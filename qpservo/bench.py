@@ -1,0 +1,132 @@
+"""`qpservo bench`: performance figures, measured side by side in one run.
+
+QP figures replay one recorded closed-loop servo run of the 7-DoF stereo task with
+every limit (velocity, acceleration, braking position, field of view, fingertip
+separation) and time, on the same states: our controller's solve per qpsolvers
+backend, the whole `Controller.step`, and a plain `mink.solve_ik` call on the same
+tasks and limits. Sim, perception and service figures come from their own modules.
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import importlib
+import json
+import platform
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import mink
+import numpy as np
+import qpsolvers
+
+from qpservo.benchmarking import summarize
+from qpservo.config import ControllerConfig
+from qpservo.controller import Controller, Observation, StereoTarget
+from qpservo.robot import RobotModel
+
+HELP = "run the performance benchmarks and print (or save with --json) their figures"
+
+SECTIONS = ("qp", "sim", "perception", "service")
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--json", type=Path, metavar="FILE", help="also write the figures to FILE as JSON")
+    parser.add_argument(
+        "--only", choices=SECTIONS, action="append", help="run only these sections (repeatable; default all)"
+    )
+    parser.add_argument("--frames", type=int, default=300, help="servo frames replayed per QP figure (default 300)")
+
+
+def record_servo_run(frames: int) -> tuple[Any, list[Observation], StereoTarget]:
+    """A closed-loop kinematic servo run: the observations a real run would feed the QP."""
+    from qpservo_sim.kinematic import KinematicWorld  # evaluation-side world, not the controller
+
+    world = KinematicWorld()
+    goal = KinematicWorld(np.array([0.5, 0.25, 0.1, -1.8, 0.1, 2.1, 1.0]), world.cameras)
+    obs_goal = goal.observe()
+    centre = [px.mean(axis=0) for px in obs_goal.fingertips_px if px is not None]
+    target = StereoTarget(tuple(centre[0]), tuple(centre[1]))
+    controller = Controller(RobotModel(world.spec), world.cameras)
+    controller.set_target(target)
+    observations = []
+    for _ in range(frames):
+        obs = world.observe()
+        observations.append(obs)
+        command, status = controller.step(obs)
+        world.apply(command, controller.dt_s)
+        if not status.code.is_moving_to_target:  # restart so every frame is a real solve
+            world = KinematicWorld(cameras=world.cameras)
+            controller.reset()
+            controller.set_target(target)
+    return world, observations, target
+
+
+def bench_qp(frames: int) -> dict[str, Any]:
+    """`qp_solve_us` per solver, `controller_step_us`, and `mink_solve_ik_us` on the same states."""
+    world, observations, target = record_servo_run(frames)
+    results: dict[str, Any] = {"frames": len(observations), "solvers": {}}
+    for solver in sorted(qpsolvers.available_solvers):
+        controller = Controller(RobotModel(world.spec), world.cameras, ControllerConfig(solver=solver))
+        solve_us, step_us, mink_us = [], [], []
+        for obs in observations:
+            controller.reset()
+            controller.set_target(target)
+            t0 = time.perf_counter()
+            _, status = controller.step(obs)
+            step_us.append(time.perf_counter() - t0)
+            solve_us.append(status.solve_us * 1e-6)
+            mink_us.append(_time_mink_solve_ik(controller, solver))
+        results["solvers"][solver] = {
+            "qp_solve_us": summarize(solve_us, 1e6),
+            "controller_step_us": summarize(step_us, 1e6),
+            "mink_solve_ik_us": summarize(mink_us, 1e6),
+        }
+        ratio = results["solvers"][solver]["qp_solve_us"]["p50"] / results["solvers"][solver]["mink_solve_ik_us"]["p50"]
+        results["solvers"][solver]["qp_solve_over_mink_p50"] = ratio
+    return results
+
+
+def _time_mink_solve_ik(controller: Controller, solver: str) -> float:
+    """One plain `mink.solve_ik` on the controller's current tasks and limits [s]."""
+    tasks = [controller.image_task_in_use, controller.posture_task, controller.damping_task]
+    limits = [*controller.hard_limits, controller.fov_limit, controller.separation_limit]
+    constraints = [controller.frozen_dofs] if controller.frozen_dofs is not None else None
+    t0 = time.perf_counter()
+    with contextlib.suppress(mink.NoSolutionFound):
+        mink.solve_ik(
+            controller.robot.configuration, tasks, controller.dt_s, solver, damping=1e-9,
+            limits=limits, constraints=constraints,
+        )
+    return time.perf_counter() - t0
+
+
+def _section(name: str) -> Callable[[argparse.Namespace], dict[str, Any]]:
+    """The benchmark function of a section (modules imported only when run)."""
+    if name == "qp":
+        return lambda args: bench_qp(args.frames)
+    if name == "sim":
+        sim_bench = importlib.import_module("qpservo_sim.bench")
+        return lambda args: {**sim_bench.bench_render_stereo(), **sim_bench.bench_sim_step()}
+    if name == "perception":
+        perception_bench = importlib.import_module("qpservo.perception.bench")
+        return lambda args: perception_bench.bench_perception_stereo()
+    service_bench = importlib.import_module("qpservo.service_bench")
+    return lambda args: service_bench.bench_image_to_command()
+
+
+def run(args: argparse.Namespace) -> int:
+    figures: dict[str, Any] = {"machine": {"python": platform.python_version(), "cpu": platform.processor()}}
+    for name in args.only or SECTIONS:
+        try:
+            figures[name] = _section(name)(args)
+        except ImportError as exc:  # a section whose module has not landed yet
+            figures[name] = {"skipped": f"not available: {exc}"}
+        print(json.dumps({name: figures[name]}, indent=2), flush=True)
+    if args.json:
+        args.json.parent.mkdir(parents=True, exist_ok=True)
+        args.json.write_text(json.dumps(figures, indent=2))
+    return 0
