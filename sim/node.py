@@ -244,7 +244,10 @@ class SimNode:
 
     def _apply(self, motion: _Motion | None) -> None:
         for action in self._inbox.take_gripper():
-            self.world.set_gripper(action)
+            try:
+                self.world.set_gripper(action)
+            except InvalidInputError as exc:
+                self._inbox.put_error(f"{self.ns}/command/gripper", str(exc))
         if motion is None:
             self.world.hold()
         elif motion.kind == "velocity":

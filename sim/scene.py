@@ -42,7 +42,8 @@ class RobotInfo:
         controlled_joints: joints driven by velocity commands, in command order.
         velocity_limits_rad_s: |qdot| bound per controlled joint [rad/s].
         gripper_joints: finger joints (reported in joint_state).
-        gripper_actuator: actuator of the gripper; ctrl `gripper_open_m` / `gripper_closed_m`.
+        gripper_actuator: actuator of the gripper; ctrl `gripper_open_m` / `gripper_closed_m`
+            ("" if the robot has none).
         tcp_site, fingertip_sites: evaluation sites.
     """
 

@@ -59,7 +59,8 @@ class World:
         self._arm_act = np.array([self._arm_actuator(n) for n in self.arm_joints])
         kp = self.model.actuator_gainprm[self._arm_act, 0]
         self._kv_over_kp = -self.model.actuator_biasprm[self._arm_act, 2] / kp
-        self._gripper_act = self._actuator_id(robot.gripper_actuator)
+        self._gripper_act = (self._actuator_id(robot.gripper_actuator)
+                             if robot.gripper_actuator else None)
         for cam in STEREO:
             if mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_CAMERA, cam) < 0:
                 raise RobotModelError(f"scene {self.scene.name} needs cameras {STEREO}")
@@ -109,7 +110,8 @@ class World:
         for i, name in enumerate(self.arm_joints):
             q0[i] = self.scene.start_q.get(name, q0[i])
         self.set_arm_q(q0)
-        self.set_gripper(self.scene.start_gripper)
+        if self._gripper_act is not None:
+            self.set_gripper(self.scene.start_gripper)
         robot = self.scene.robot
         closed = self.scene.start_gripper == "close"
         opening = robot.gripper_closed_m if closed else robot.gripper_open_m
@@ -168,6 +170,8 @@ class World:
         targets = {"open": robot.gripper_open_m, "close": robot.gripper_closed_m}
         if action not in targets:
             raise InvalidInputError(f"gripper action must be 'open' or 'close', got {action!r}")
+        if self._gripper_act is None:
+            raise InvalidInputError(f"scene {self.scene.name} has no gripper actuator")
         self.data.ctrl[self._gripper_act] = targets[action]
 
     def step_frame(self, dt_s: float) -> None:
