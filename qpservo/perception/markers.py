@@ -1,0 +1,220 @@
+"""Fingertip marker blobs: candidate search and sub-pixel measurement of one blob.
+
+A marker is a bright emissive sphere of radius `R` [m] at depth `Z` [m]; it images as
+a near-circular disc of radius `r = f R / Z` [px] whose centroid is the projection of
+the sphere centre to within `~ r^2 |x| / (f Z)`, negligible here. Measurement:
+
+    bg   = median of the response on the border of a window around the blob
+    mask = connected pixels with resp > bg + (peak - bg) / 2
+    w    = clip((resp - bg) / (peak - bg), 0, 1) on the mask dilated by 1 px
+    centre = sum(w x) / sum(w)                     (intensity-weighted centroid) [px]
+    elongation = sqrt(l_min / l_max) of the mask's second moments (1 for a disc)
+
+A blob touching its window or the image border is rejected (cut off: its centroid
+would be biased).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+
+from qpservo.perception.image import luminance, marker_response
+
+
+@dataclass(frozen=True)
+class MarkerParams:
+    """What a fingertip marker looks like in an image.
+
+    Attributes:
+        min_radius_px, max_radius_px: accepted blob radius sqrt(area / pi) [px].
+        min_response_rgb, min_response_mono: least blob response (yellowness for
+            rgb8, brightness for mono8) [0-255].
+        min_contrast: least (blob response - surround response) [0-255].
+        dark_ratio: surround pixels darker than this fraction of the blob's
+            luminance count as dark (the black fingers).
+        coarse_scale: the full-frame search runs on the image scaled by this.
+    """
+
+    min_radius_px: float = 2.2
+    max_radius_px: float = 14.0
+    min_response_rgb: int = 100
+    min_response_mono: int = 150
+    min_contrast: float = 60.0
+    dark_ratio: float = 0.6
+    coarse_scale: float = 0.5
+
+
+@dataclass(frozen=True)
+class MarkerBlob:
+    """One measured candidate marker.
+
+    Attributes:
+        centre_px: (u, v) intensity-weighted centroid in full-image pixels.
+        radius_px: sqrt(area / pi) of the thresholded blob [px].
+        elongation: sqrt(l_min / l_max) of its second moments, 1 for a disc.
+        contrast: mean blob response minus the surround's median response [0-255].
+        dark_fraction: fraction of the surrounding ring darker than
+            `dark_ratio` times the blob's luminance.
+        area_px: thresholded blob area [px^2].
+        support_response: the response on the blob (dilated by 1 px), 0 elsewhere,
+            over the measurement window (float32).
+        level: the half level between surround and peak.
+        window_origin: (u0, v0) of the window in the image [px].
+    """
+
+    centre_px: np.ndarray
+    radius_px: float
+    elongation: float
+    contrast: float
+    dark_fraction: float
+    area_px: float
+    support_response: np.ndarray
+    level: float
+    window_origin: tuple[int, int]
+
+    def outline_px(self, upsample: int = 4) -> np.ndarray:
+        """(N, 2) sub-pixel outline: the half-level contour of the response upsampled
+        `upsample` times (bilinear) [px]."""
+        big = cv2.resize(self.support_response, None, fx=upsample, fy=upsample,
+                         interpolation=cv2.INTER_LINEAR)
+        contours, _ = cv2.findContours((big > self.level).astype(np.uint8), cv2.RETR_EXTERNAL,
+                                       cv2.CHAIN_APPROX_NONE)
+        if not contours:
+            return np.zeros((0, 2))
+        outline = max(contours, key=cv2.contourArea).reshape(-1, 2).astype(float)
+        return (outline + 0.5) / upsample - 0.5 + np.array(self.window_origin, float)
+
+
+def fit_outer_arc(blob: MarkerBlob, towards_px: np.ndarray) -> tuple[np.ndarray, float] | None:
+    """Centre and radius [px] of the circle through the blob's outline facing away from
+    `towards_px` (the other fingertip).
+
+    The finger pad hides the inner rim of the sphere, which biases the centroid
+    outwards by up to ~r/3; the outer arc is the sphere's true silhouette. Least
+    squares (Kasa): |x|^2 = 2 c . x + (r^2 - |c|^2) over outline points x with
+    (x - centroid) . n < 0, n the unit vector towards the other fingertip.
+    """
+    n = np.asarray(towards_px, float) - blob.centre_px
+    norm = float(np.linalg.norm(n))
+    if norm < 1e-9:
+        return None
+    outline = blob.outline_px()
+    s = (outline - blob.centre_px) @ (n / norm)
+    pts = outline[s < 0.0]
+    if len(pts) < 6:
+        return None
+    A = np.column_stack([2.0 * pts, np.ones(len(pts))])
+    sol = np.linalg.lstsq(A, (pts**2).sum(axis=1), rcond=None)[0]
+    centre = sol[:2]
+    r2 = float(sol[2] + centre @ centre)
+    if not r2 > 0.0 or np.linalg.norm(centre - blob.centre_px) > blob.radius_px:
+        return None
+    return centre, float(np.sqrt(r2))
+
+
+def threshold_for(image: np.ndarray, params: MarkerParams) -> int:
+    """The response threshold for this image kind (rgb8 or mono8)."""
+    return params.min_response_rgb if image.ndim == 3 else params.min_response_mono
+
+
+def find_candidates(
+    image: np.ndarray, params: MarkerParams, roi: tuple[int, int, int, int] | None = None
+) -> list[tuple[float, float, float]]:
+    """Coarse candidate blobs `(u, v, radius_px)` in full-image pixels.
+
+    Without `roi` the whole image is searched at `coarse_scale`; with
+    `roi = (u0, v0, u1, v1)` (half-open, full-image pixels) that window is searched
+    at full resolution.
+    """
+    if roi is None:
+        s = params.coarse_scale
+        small = cv2.resize(image, None, fx=s, fy=s, interpolation=cv2.INTER_AREA)
+        offset = (0.0, 0.0)
+    else:
+        s = 1.0
+        u0, v0, u1, v1 = roi
+        small = np.ascontiguousarray(image[v0:v1, u0:u1])
+        offset = (float(u0), float(v0))
+    if small.size == 0:
+        return []
+    resp = marker_response(small)
+    # the coarse image blurs small blobs: accept half the full-resolution response
+    level = threshold_for(image, params) * (0.5 if s < 1.0 else 1.0)
+    if image.ndim == 2:
+        # brightness alone does not single out a marker against a bright wall or
+        # white links: keep what is brighter than its surround (white top-hat)
+        k = int(2 * np.ceil(params.max_radius_px * s) + 1)
+        kernel = cv2.getStructuringElement(cv2.MORPH_RECT, (k, k))
+        resp = cv2.morphologyEx(resp, cv2.MORPH_TOPHAT, kernel)
+        level = params.min_contrast * (0.5 if s < 1.0 else 1.0)
+    _, mask = cv2.threshold(resp, level, 255, cv2.THRESH_BINARY)
+    contours, _ = cv2.findContours(mask, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_SIMPLE)
+    out: list[tuple[float, float, float]] = []
+    for contour in contours:
+        x, y, w, h = cv2.boundingRect(contour)
+        if max(w, h) > 2.5 * params.max_radius_px * s:
+            continue  # too big for a marker (a link, a wall)
+        u = (x + 0.5 * (w - 1) + 0.5) / s - 0.5 + offset[0]
+        v = (y + 0.5 * (h - 1) + 0.5) / s - 0.5 + offset[1]
+        out.append((float(u), float(v), float(0.5 * max(w, h) / s)))
+    return out
+
+
+def measure_blob(
+    image: np.ndarray, u: float, v: float, radius_px: float, params: MarkerParams
+) -> MarkerBlob | None:
+    """Measure the blob near pixel (u, v); None if it is cut off, too small or too faint."""
+    H, W = image.shape[:2]
+    half = int(np.ceil(2.0 * max(radius_px, params.min_radius_px) + 3))
+    ui, vi = round(u), round(v)
+    u0, v0 = max(ui - half, 0), max(vi - half, 0)
+    u1, v1 = min(ui + half + 1, W), min(vi + half + 1, H)
+    crop = np.ascontiguousarray(image[v0:v1, u0:u1])
+    if crop.shape[0] < 5 or crop.shape[1] < 5:
+        return None
+    resp = marker_response(crop).astype(np.float32)
+    border = np.concatenate([resp[0], resp[-1], resp[1:-1, 0], resp[1:-1, -1]])
+    bg = float(np.median(border))
+    cu, cv_ = min(max(ui - u0, 0), crop.shape[1] - 1), min(max(vi - v0, 0), crop.shape[0] - 1)
+    # the peak near the coarse centre, not a neighbour's
+    r0 = max(1, round(radius_px))
+    near = resp[max(cv_ - r0, 0) : cv_ + r0 + 1, max(cu - r0, 0) : cu + r0 + 1]
+    peak = float(near.max())
+    if peak < threshold_for(image, params) or peak - bg < params.min_contrast:
+        return None
+    mask = (resp > bg + 0.5 * (peak - bg)).astype(np.uint8)
+    _n, labels, stats, _ = cv2.connectedComponentsWithStats(mask, connectivity=8)
+    sub = labels[max(cv_ - r0, 0) : cv_ + r0 + 1, max(cu - r0, 0) : cu + r0 + 1]
+    ids, counts = np.unique(sub[sub > 0], return_counts=True)
+    if ids.size == 0:
+        return None
+    lab = int(ids[np.argmax(counts)])
+    x, y, w, h, area = (int(c) for c in stats[lab])
+    if x == 0 or y == 0 or x + w == crop.shape[1] or y + h == crop.shape[0]:
+        return None  # touches the window (too big) or the image border (cut off)
+    radius = float(np.sqrt(area / np.pi))
+    if not params.min_radius_px <= radius <= params.max_radius_px:
+        return None
+    blob = (labels == lab).astype(np.uint8)
+    m = cv2.moments(blob, binaryImage=True)
+    cov = np.array([[m["mu20"], m["mu11"]], [m["mu11"], m["mu02"]]]) / m["m00"]
+    lo, hi = np.linalg.eigvalsh(cov)
+    elongation = float(np.sqrt(max(lo, 0.0) / hi)) if hi > 0 else 0.0
+    support = cv2.dilate(blob, np.ones((3, 3), np.uint8))
+    wgt = np.clip((resp - bg) / (peak - bg), 0.0, 1.0) * support
+    mw = cv2.moments(wgt)
+    cu_f, cv_f = mw["m10"] / mw["m00"] + u0, mw["m01"] / mw["m00"] + v0
+    lum = luminance(crop)
+    on = blob > 0
+    blob_lum = float(lum[on].mean())
+    ys, xs = np.ogrid[0 : crop.shape[0], 0 : crop.shape[1]]
+    ring = cv2.dilate(blob, np.ones((5, 5), np.uint8)) == 0
+    ring &= (xs + u0 - cu_f) ** 2 + (ys + v0 - cv_f) ** 2 <= (2.5 * radius + 1.5) ** 2
+    dark = float(np.mean(lum[ring] < params.dark_ratio * blob_lum)) if ring.any() else 0.0
+    contrast = float(resp[on].mean()) - bg
+    level = bg + 0.5 * (peak - bg)
+    return MarkerBlob(np.array([cu_f, cv_f]), radius, elongation, contrast, dark, float(area),
+                      resp * support, level, (u0, v0))

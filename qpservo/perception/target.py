@@ -1,0 +1,120 @@
+"""The target: the clicked pixel, optionally tracked by normalised cross-correlation.
+
+A square template of side `2 half_size_px + 1` is cut around the click. Each frame
+`cv2.matchTemplate(TM_CCOEFF_NORMED)` scores every placement in a window of
+`search_radius_px` around the last position; the best score `s` in [-1, 1] is the
+confidence and the peak is refined to sub-pixel by a parabola through its
+neighbours, `d = (s_- - s_+) / (2 (s_- - 2 s_0 + s_+))` per axis. Below `min_score`
+the target is lost; the next frames search the whole image until it is found.
+The template is never updated (no drift).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+
+from qpservo.errors import InvalidInputError
+from qpservo.perception.image import luminance, validate_image
+
+
+@dataclass(frozen=True, eq=False)
+class TargetObservation:
+    """Where the target is in one image.
+
+    Attributes:
+        found: matched with `score >= min_score`.
+        px: (u, v) of the clicked point [px] (the last known one when lost).
+        score: NCC of the best match in [-1, 1] (1 for an untracked click).
+        reason: why it is lost ("" when found).
+    """
+
+    found: bool
+    px: np.ndarray
+    score: float
+    reason: str = ""
+
+
+def _parabola(sm: float, s0: float, sp: float) -> float:
+    den = sm - 2.0 * s0 + sp
+    return 0.0 if den >= 0.0 else float(np.clip(0.5 * (sm - sp) / den, -0.5, 0.5))
+
+
+class TargetTracker:
+    """Follow a clicked pixel from frame to frame in one camera.
+
+    Args:
+        image: the image the click was made in (rgb8 or mono8).
+        click_px: (u, v) of the click [px], inside the image.
+        half_size_px: template half-size [px].
+        search_radius_px: largest motion between frames [px].
+        min_score: NCC below which the target is lost.
+
+    Raises:
+        InvalidInputError: bad image, click outside it, or too close to the border.
+    """
+
+    def __init__(
+        self, image: np.ndarray, click_px: tuple[float, float] | np.ndarray,
+        half_size_px: int = 12, search_radius_px: int = 40, min_score: float = 0.7,
+    ) -> None:
+        image = validate_image(image)
+        click = np.asarray(click_px, dtype=float)
+        if click.shape != (2,) or not np.all(np.isfinite(click)):
+            raise InvalidInputError(f"click_px must be two finite numbers (u, v), got {click_px!r}")
+        H, W = image.shape[:2]
+        h = int(half_size_px)
+        if h < 2 or search_radius_px < 1 or not 0.0 < min_score < 1.0:
+            raise InvalidInputError(
+                "need half_size_px >= 2, search_radius_px >= 1 and 0 < min_score < 1, got "
+                f"{half_size_px}, {search_radius_px}, {min_score}"
+            )
+        ui, vi = round(click[0]), round(click[1])
+        if not (h <= ui < W - h and h <= vi < H - h):
+            raise InvalidInputError(
+                f"click ({click[0]:.1f}, {click[1]:.1f}) must be at least {h} px inside the "
+                f"{W}x{H} image"
+            )
+        self.half_size_px, self.search_radius_px, self.min_score = h, int(search_radius_px), min_score
+        self.template = luminance(image)[vi - h : vi + h + 1, ui - h : ui + h + 1].copy()
+        self._offset = click - np.array([ui, vi], float)  # click within its template centre pixel
+        self.shape = image.shape
+        self.last = TargetObservation(True, click.copy(), 1.0)
+
+    def update(self, image: np.ndarray) -> TargetObservation:
+        """Find the target in the next image (same size and kind as the first)."""
+        image = validate_image(image)
+        if image.shape != self.shape:
+            raise InvalidInputError(f"image shape must stay {self.shape}, got {image.shape}")
+        gray = luminance(image)
+        H, W = gray.shape
+        h, r = self.half_size_px, self.search_radius_px
+        if self.last.found:
+            c = np.round(self.last.px - self._offset).astype(int)
+            u0, v0 = max(c[0] - r - h, 0), max(c[1] - r - h, 0)
+            u1, v1 = min(c[0] + r + h + 1, W), min(c[1] + r + h + 1, H)
+        else:
+            u0, v0, u1, v1 = 0, 0, W, H
+        window = gray[v0:v1, u0:u1]
+        if window.shape[0] <= 2 * h or window.shape[1] <= 2 * h:
+            obs = TargetObservation(False, self.last.px, -1.0, "target window left the image")
+            self.last = obs
+            return obs
+        scores = cv2.matchTemplate(window, self.template, cv2.TM_CCOEFF_NORMED)
+        _, best, _, (bx, by) = cv2.minMaxLoc(scores)
+        if not best >= self.min_score:
+            obs = TargetObservation(False, self.last.px, float(best),
+                                    f"best match {best:.2f} < {self.min_score} (occluded or gone)")
+            self.last = obs
+            return obs
+        du = dv = 0.0
+        if 0 < bx < scores.shape[1] - 1:
+            du = _parabola(scores[by, bx - 1], scores[by, bx], scores[by, bx + 1])
+        if 0 < by < scores.shape[0] - 1:
+            dv = _parabola(scores[by - 1, bx], scores[by, bx], scores[by + 1, bx])
+        px = np.array([u0 + bx + h + du, v0 + by + h + dv]) + self._offset
+        obs = TargetObservation(True, px, float(best))
+        self.last = obs
+        return obs

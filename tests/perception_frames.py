@@ -1,0 +1,92 @@
+"""Test helper: rendered Panda frames from the sim's World with per-marker ground truth.
+
+Truth per camera: the projections of the fingertip sites (World.truth) and each
+marker's visible fraction = visible pixels of its sphere geom (segmentation render)
+/ (pi r^2), r = f R / Z its projected radius.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Iterator
+from dataclasses import dataclass
+
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+import mujoco
+import numpy as np
+from qpservo_sim.world import STEREO, World
+
+MARKER_RADIUS_M = 0.009
+NOMINAL_Q = np.array([0.0, -0.3, 0.0, -2.2, 0.0, 1.9, 0.785])
+SPREAD_Q = np.array([0.45, 0.3, 0.45, 0.3, 0.45, 0.3, 0.5])
+"""Uniform sampling half-widths [rad] around the nominal reaching pose."""
+
+
+@dataclass(frozen=True)
+class Frame:
+    images: tuple[np.ndarray, np.ndarray]  # left, right rgb8
+    fingertips_px: np.ndarray  # (2 cameras, 2 sites, 2) true projections [px]
+    visible_fraction: np.ndarray  # (2 cameras, 2 sites)
+
+
+class FrameSource:
+    """Random arm configurations of one scene, rendered with truth."""
+
+    def __init__(self, scene: str = "ball-1") -> None:
+        self.world = World(scene)
+        m = self.world.model
+        self.sites = tuple(self.world.scene.robot.fingertip_sites)
+        self.cameras = self.world.camera_models()
+        self.marker_geoms = []
+        for site in self.sites:
+            body = m.site(site).bodyid[0]
+            spheres = [g for g in range(m.ngeom) if m.geom_bodyid[g] == body
+                       and m.geom_type[g] == mujoco.mjtGeom.mjGEOM_SPHERE]
+            self.marker_geoms.append(spheres[0])
+        cam = m.camera(STEREO[0]).id
+        w, h = (int(v) for v in m.cam_resolution[cam])
+        self.seg = mujoco.Renderer(m, height=h, width=w)
+        self.seg.enable_segmentation_rendering()
+
+    def capture(self) -> Frame:
+        truth = self.world.truth()["fingertips"]
+        tips = np.array([[truth[s]["px"][c] for s in self.sites] for c in STEREO], float)
+        vis = np.zeros((2, 2))
+        for ci, (c, cam) in enumerate(zip(STEREO, self.cameras, strict=True)):
+            self.seg.update_scene(self.world.data, camera=c)
+            seg = self.seg.render()
+            is_geom = seg[:, :, 1] == int(mujoco.mjtObj.mjOBJ_GEOM)
+            T_cam_world = np.linalg.inv(cam.T_parent_cam)
+            for si, (site, g) in enumerate(zip(self.sites, self.marker_geoms, strict=True)):
+                p = T_cam_world[:3, :3] @ self.world.site_world(site) + T_cam_world[:3, 3]
+                r_px = cam.fy * MARKER_RADIUS_M / p[2]
+                vis[ci, si] = np.count_nonzero(is_geom & (seg[:, :, 0] == g)) / (np.pi * r_px**2)
+        left, right = self.world.render_stereo()
+        return Frame((left.copy(), right.copy()), tips, vis)
+
+    def random_frames(self, n: int, seed: int) -> Iterator[Frame]:
+        rng = np.random.default_rng(seed)
+        for _ in range(n):
+            self.world.set_arm_q(NOMINAL_Q + rng.uniform(-1.0, 1.0, 7) * SPREAD_Q)
+            yield self.capture()
+
+    def _object_qpos_adr(self) -> int:
+        jnt = self.world.model.body(f"{self.world.object_names[0]}/object").jntadr[0]
+        return int(self.world.model.jnt_qposadr[jnt])
+
+    def place_occluder(self, camera: int, site: int, distance_m: float = 0.25) -> None:
+        """Put the scene's first object (the ball) between `camera` and fingertip `site`,
+        `distance_m` before it; `clear_occluder` puts it back."""
+        adr = self._object_qpos_adr()
+        self._object_home = self.world.data.qpos[adr : adr + 3].copy()
+        eye = self.cameras[camera].T_parent_cam[:3, 3]
+        p = self.world.site_world(self.sites[site])
+        ray = (p - eye) / np.linalg.norm(p - eye)
+        self.world.data.qpos[adr : adr + 3] = p - distance_m * ray
+        mujoco.mj_forward(self.world.model, self.world.data)
+
+    def clear_occluder(self) -> None:
+        adr = self._object_qpos_adr()
+        self.world.data.qpos[adr : adr + 3] = self._object_home
+        mujoco.mj_forward(self.world.model, self.world.data)
