@@ -19,6 +19,7 @@ from qpservo.errors import QPServoError
 SUBCOMMANDS: dict[str, str] = {
     "router": "qpservo.router",
     "bench": "qpservo.bench",
+    "perception-snapshot": "qpservo.perception.snapshot_cli",
     "sim": "qpservo_sim.cli",
 }
 

@@ -16,6 +16,7 @@ from typing import Any
 from qpservo.errors import InvalidConfigError
 
 CONTROL_MODES = ("qp", "pinv")
+COMMAND_OUTPUTS = ("velocity", "acceleration", "both")
 
 
 @dataclass(frozen=True)
@@ -102,22 +103,18 @@ def _check_range(obj: Any, name: str, lo: float, hi: float, low_open: bool = Fal
 
 
 def from_mapping(cls: type, data: dict[str, Any], where: str) -> Any:
-    """Build dataclass `cls` from a mapping, checking keys and value types."""
-    fields = {f.name: f for f in dataclasses.fields(cls)}
-    unknown = sorted(set(data) - set(fields))
+    """Build dataclass `cls` from a mapping, checking keys and value types against the defaults."""
+    defaults = cls()
+    names = [f.name for f in dataclasses.fields(cls)]
+    unknown = sorted(set(data) - set(names))
     if unknown:
-        raise InvalidConfigError(f"{where}: unknown keys {unknown}; expected some of {sorted(fields)}")
+        raise InvalidConfigError(f"{where}: unknown keys {unknown}; expected some of {names}")
     kwargs: dict[str, Any] = {}
     for key, value in data.items():
-        default = getattr(cls(), key) if not dataclasses.is_dataclass(fields[key].type) else None
-        if isinstance(default, bool) or default is None:
-            ok = isinstance(value, type(default)) if default is not None else True
-        elif isinstance(default, float):
-            ok = isinstance(value, int | float) and not isinstance(value, bool)
+        default = getattr(defaults, key)
+        if isinstance(default, float) and isinstance(value, int) and not isinstance(value, bool):
             value = float(value)
-        else:
-            ok = isinstance(value, type(default)) and not isinstance(value, bool)
-        if not ok:
+        if type(value) is not type(default):
             raise InvalidConfigError(
                 f"{where}.{key} must be {type(default).__name__}, got {type(value).__name__} {value!r}"
             )
@@ -126,10 +123,44 @@ def from_mapping(cls: type, data: dict[str, Any], where: str) -> Any:
 
 
 @dataclass(frozen=True)
+class ServiceConfig:
+    """Timeouts, rates and outputs of `qpservo serve`.
+
+    Attributes:
+        stale_timeout_s: no fresh image pair or joint state for this long halts.
+        status_rate_hz: status publications per second (and on every change).
+        command_output: publish `velocity`, `acceleration` or `both` commands.
+        joint_filter_frames: rolling average over this many joint states (1: none).
+        track_target: follow the clicked target from frame to frame (moving cameras).
+        grasp_settle_s: after a gripper action, the fingers must be still this long.
+        grasp_timeout_s: a gripper action is done after this long in any case.
+        camera_info_timeout_s: how long to wait for the camera info at start.
+    """
+
+    stale_timeout_s: float = 0.2
+    status_rate_hz: float = 10.0
+    command_output: str = "velocity"
+    joint_filter_frames: int = 1
+    track_target: bool = False
+    grasp_settle_s: float = 0.3
+    grasp_timeout_s: float = 3.0
+    camera_info_timeout_s: float = 30.0
+
+    def __post_init__(self) -> None:
+        if self.command_output not in COMMAND_OUTPUTS:
+            raise InvalidConfigError(f"command_output must be one of {COMMAND_OUTPUTS}, got {self.command_output!r}")
+        for name in ("stale_timeout_s", "status_rate_hz", "grasp_settle_s", "grasp_timeout_s", "camera_info_timeout_s"):
+            _check_range(self, name, 0.0, math.inf, low_open=True)
+        if not 1 <= self.joint_filter_frames <= 100:
+            raise InvalidConfigError(f"joint_filter_frames must be in [1, 100], got {self.joint_filter_frames}")
+
+
+@dataclass(frozen=True)
 class Config:
-    """The whole configuration file: `[controller]` (and sections later issues add)."""
+    """The whole configuration file: `[controller]` and `[service]` tables."""
 
     controller: ControllerConfig = field(default_factory=ControllerConfig)
+    service: ServiceConfig = field(default_factory=ServiceConfig)
 
     def to_dict(self) -> dict[str, Any]:
         return dataclasses.asdict(self)
@@ -152,6 +183,5 @@ def load_config(path: Path | None) -> Config:
     for name, value in data.items():
         if not isinstance(value, dict):
             raise InvalidConfigError(f"{path}: [{name}] must be a table")
-        section_cls = type(getattr(Config(), name))
-        kwargs[name] = from_mapping(section_cls, value, f"{path}: [{name}]")
+        kwargs[name] = from_mapping(type(getattr(Config(), name)), value, f"{path}: [{name}]")
     return Config(**kwargs)

@@ -377,6 +377,15 @@ class Controller:
         return tuple(active)
 
     # ---------------------------------------------------------------- commands
+    def brake(self) -> Command:
+        """A command slowing the last one toward zero at the acceleration limit, without a
+        new observation (stale input); the next `step` continues from it."""
+        v_prev = self._v_prev if self._v_prev is not None else np.zeros(len(self.robot.controlled_dofs))
+        step = self.robot.spec.acceleration_limits_rad_s2 * self.dt_s
+        v = np.clip(0.0, v_prev - step, v_prev + step)
+        self._v_prev = v
+        return Command(self.robot.spec.controlled_joints, v, (v - v_prev) / self.dt_s)
+
     def _brake(self, v_prev: np.ndarray, code: StatusCode, error: np.ndarray) -> tuple[Command, ControllerStatus]:
         """Slow down toward zero as fast as the acceleration limit allows."""
         step = self.robot.spec.acceleration_limits_rad_s2 * self.dt_s

@@ -7,7 +7,8 @@
   link8 (flange, 0.107 m) is merged into `hand`, which carries the -45 deg mount.
   Sites:
     tcp              fingertip centre (hand_tcp, 0.1034 m from the flange)
-    fingertip_left   centre of the left finger's marker (outer face of the pad)
+    fingertip_left   centre of the left finger's marker (clear of the pad's outer face,
+                     so the pad never cuts its silhouette)
     fingertip_right  centre of the right finger's marker
   The markers are bright yellow spheres on black fingers, like the paper's taped
   fingertips; the midpoint of the two marker centres lies on the TCP axis, 0.25 mm
@@ -110,8 +111,8 @@
                               euler="0.5236 0 0"/>
                         <geom name="left_pad" class="finger" size="0.00875 0.0076 0.00925"
                               pos="0 0.0076 0.04525" rgba="0.2 0.2 0.2 1"/>
-                        <geom class="marker" pos="0 0.0212 0.04525"/>
-                        <site name="fingertip_left" pos="0 0.0212 0.04525" size="0.002" group="4"/>
+                        <geom class="marker" pos="0 0.0255 0.04525"/>
+                        <site name="fingertip_left" pos="0 0.0255 0.04525" size="0.002" group="4"/>
                       </body>
                       <body name="right_finger" pos="0 0 0.0584" quat="0 0 0 1" gravcomp="1">
                         <inertial pos="0 0.015285 0.0219675" mass="0.0291"
@@ -122,8 +123,8 @@
                               euler="0.5236 0 0"/>
                         <geom name="right_pad" class="finger" size="0.00875 0.0076 0.00925"
                               pos="0 0.0076 0.04525" rgba="0.2 0.2 0.2 1"/>
-                        <geom class="marker" pos="0 0.0212 0.04525"/>
-                        <site name="fingertip_right" pos="0 0.0212 0.04525" size="0.002" group="4"/>
+                        <geom class="marker" pos="0 0.0255 0.04525"/>
+                        <site name="fingertip_right" pos="0 0.0255 0.04525" size="0.002" group="4"/>
                       </body>
                     </body>
                   </body>
