@@ -18,6 +18,7 @@ from qpservo.errors import QPServoError
 # subcommand -> module implementing it. Later issues add rows here.
 SUBCOMMANDS: dict[str, str] = {
     "router": "qpservo.router",
+    "serve": "qpservo.serve",
     "bench": "qpservo.bench",
     "perception-snapshot": "qpservo.perception.snapshot_cli",
     "sim": "qpservo_sim.cli",

@@ -193,6 +193,14 @@ class Controller:
                 self._target_s = np.concatenate(px)
         self._reset_progress()
 
+    def retarget(self, left_px: tuple[float, float], right_px: tuple[float, float]) -> None:
+        """Move the current target's pixels (a tracked target) without restarting progress."""
+        if self.target is None or self._target_s is None:
+            raise InvalidInputError("retarget needs a current target")
+        per = 3 if self.target.with_angle else 2
+        for i, (camera, p) in enumerate(zip(self.cameras, (left_px, right_px), strict=True)):
+            self._target_s[i * per : i * per + 2] = camera.undistort_pixels(np.asarray(p, dtype=float))[0]
+
     def _reset_progress(self) -> None:
         self._settled_frames = 0
         self._best_weighted_error = math.inf

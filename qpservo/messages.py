@@ -229,7 +229,8 @@ def decode_image(payload: bytes, attachment: bytes | None) -> Image:
         raise InvalidInputError(
             f"{encoding} {width}x{height} image needs {expected} bytes, got {len(payload)}"
         )
-    pixels = np.frombuffer(payload, dtype=np.uint8).reshape((height, width, channels) if channels > 1 else (height, width))
+    shape = (height, width, channels) if channels > 1 else (height, width)
+    pixels = np.frombuffer(payload, dtype=np.uint8).reshape(shape)
     return Image(integer(meta, "seq"), stamp_of(meta), pixels)
 
 

@@ -53,6 +53,12 @@ class RobotSpec:
     acceleration_limits_rad_s2: np.ndarray
     extra: Mapping[str, Any] = field(default_factory=dict)
 
+    @property
+    def default_config_path(self) -> Path | None:
+        """`qpservo/robots/{name}.config.toml`: the service defaults for this robot, if any."""
+        path = ROBOTS_DIR / f"{self.name}.config.toml"
+        return path if path.is_file() else None
+
     @classmethod
     def load(cls, name_or_path: str | Path) -> RobotSpec:
         """Load `qpservo/robots/{name}.toml`, or a TOML file given by path."""
@@ -60,7 +66,7 @@ class RobotSpec:
         if path.suffix != ".toml":
             path = ROBOTS_DIR / f"{name_or_path}.toml"
         if not path.is_file():
-            known = sorted(p.stem for p in ROBOTS_DIR.glob("*.toml"))
+            known = sorted(p.stem for p in ROBOTS_DIR.glob("*.toml") if "." not in p.stem)
             raise RobotModelError(f"unknown robot {name_or_path!r}: expected one of {known} or a .toml path")
         with path.open("rb") as f:
             data = tomllib.load(f)

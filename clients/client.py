@@ -1,0 +1,167 @@
+"""`ServoClient`: the Python API of a `qpservo serve` on the network (INTERFACE.md).
+
+    with ServoClient(name="panda", connect=["tcp/127.0.0.1:7447"]) as client:
+        target_id = client.send_target((412, 288), (396, 291), on_arrival="close")
+        status = client.wait_until(lambda s: s["state"] == "converged", timeout_s=30)
+
+Subscriptions keep only the latest status (and the last errors); callbacks never block.
+"""
+
+from __future__ import annotations
+
+import json
+import threading
+import time
+import uuid
+from collections import deque
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import zenoh
+
+from qpservo.errors import InvalidInputError, QPServoError
+from qpservo.messages import TARGET_MODES, TargetRequest, encode, encode_target
+from qpservo.transport import make_config, namespace
+
+JSON = zenoh.Encoding.APPLICATION_JSON
+Status = dict[str, Any]
+
+
+class ServoTimeout(QPServoError, TimeoutError):
+    """`wait_until` ran out of time; the message carries the last status seen."""
+
+
+class ServoClient:
+    """Send targets and direct commands to one robot's service and follow its status."""
+
+    def __init__(
+        self,
+        name: str = "panda",
+        connect: list[str] | None = None,
+        zenoh_config: Path | None = None,
+        session: zenoh.Session | None = None,
+    ) -> None:
+        self.ns = namespace(name)
+        self._own_session = session is None
+        self.session = session or zenoh.open(make_config("client", connect=connect, config_file=zenoh_config))
+        self._lock = threading.Condition()
+        self._status: Status | None = None
+        self._errors: deque[dict[str, Any]] = deque(maxlen=1000)
+        self._listeners: list[Callable[[Status], None]] = []
+        self._subscribers = [
+            self.session.declare_subscriber(f"{self.ns}/status", self._on_status),
+            self.session.declare_subscriber(f"{self.ns}/errors", self._on_error),
+        ]
+
+    # ------------------------------------------------------------------ commands
+    def send_target(
+        self,
+        left_px: tuple[float, float],
+        right_px: tuple[float, float],
+        angle_deg: float | None = None,
+        mode: str = "replace",
+        on_arrival: str | None = None,
+        tolerance_px: float = 2.0,
+        target_id: str | None = None,
+    ) -> str:
+        """Publish a target (`mode` replace or queue); returns its id."""
+        if mode not in TARGET_MODES:
+            raise InvalidInputError(f"mode must be one of {TARGET_MODES}, got {mode!r}")
+        request = TargetRequest(
+            target_id or uuid.uuid4().hex[:12],
+            (float(left_px[0]), float(left_px[1])),
+            (float(right_px[0]), float(right_px[1])),
+            angle_deg, mode, on_arrival, float(tolerance_px),
+        )
+        self.session.put(f"{self.ns}/target", encode_target(request), encoding=JSON)
+        return request.id
+
+    def gripper(self, action: str) -> None:
+        self.session.put(f"{self.ns}/gripper", encode({"action": action}), encoding=JSON)
+
+    def stop(self) -> None:
+        self.session.put(f"{self.ns}/stop", b"{}", encoding=JSON)
+
+    def resume(self) -> None:
+        self.session.put(f"{self.ns}/resume", b"{}", encoding=JSON)
+
+    def config(self, timeout_s: float = 2.0) -> dict[str, Any]:
+        """The service's active configuration (the `{ns}/config` queryable)."""
+        for reply in self.session.get(f"{self.ns}/config", timeout=timeout_s):
+            if reply.ok is not None:
+                return dict(json.loads(reply.ok.payload.to_bytes()))
+        raise ServoTimeout(f"no service answered {self.ns}/config within {timeout_s} s")
+
+    # ------------------------------------------------------------------- status
+    def _on_status(self, sample: zenoh.Sample) -> None:
+        try:
+            status = json.loads(sample.payload.to_bytes())
+        except ValueError:
+            return
+        with self._lock:
+            self._status = status
+            listeners = list(self._listeners)
+            self._lock.notify_all()
+        for listener in listeners:
+            listener(status)
+
+    def _on_error(self, sample: zenoh.Sample) -> None:
+        try:
+            error = json.loads(sample.payload.to_bytes())
+        except ValueError:
+            return
+        with self._lock:
+            self._errors.append(error)
+            self._lock.notify_all()
+
+    def subscribe(self, listener: Callable[[Status], None]) -> None:
+        """Call `listener(status)` on every status (from Zenoh's thread: keep it short)."""
+        with self._lock:
+            self._listeners.append(listener)
+
+    @property
+    def status(self) -> Status | None:
+        with self._lock:
+            return self._status
+
+    def errors(self) -> list[dict[str, Any]]:
+        with self._lock:
+            return list(self._errors)
+
+    def wait_until(self, predicate: Callable[[Status], bool], timeout_s: float) -> Status:
+        """Block until a status satisfies `predicate`; raise `ServoTimeout` after `timeout_s`."""
+        deadline = time.monotonic() + timeout_s
+        with self._lock:
+            while True:
+                if self._status is not None and predicate(self._status):
+                    return self._status
+                remaining = deadline - time.monotonic()
+                if remaining <= 0:
+                    raise ServoTimeout(f"condition not met within {timeout_s} s; last status: {self._status}")
+                self._lock.wait(remaining)
+
+    def wait_for_errors(self, count: int, timeout_s: float) -> list[dict[str, Any]]:
+        """Block until at least `count` error messages arrived in total."""
+        deadline = time.monotonic() + timeout_s
+        with self._lock:
+            while len(self._errors) < count:
+                remaining = deadline - time.monotonic()
+                if remaining <= 0:
+                    raise ServoTimeout(f"{len(self._errors)} of {count} error messages within {timeout_s} s")
+                self._lock.wait(remaining)
+            return list(self._errors)
+
+    # ------------------------------------------------------------------ closing
+    def close(self) -> None:
+        for subscriber in self._subscribers:
+            subscriber.undeclare()
+        self._subscribers = []
+        if self._own_session:
+            self.session.close()
+
+    def __enter__(self) -> ServoClient:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()

@@ -1,0 +1,473 @@
+"""The servo service: Zenoh in, `Controller.step`, Zenoh out (`qpservo serve`).
+
+Threads: Zenoh's callbacks only copy payloads into `Inbox` (latest few images per
+camera, latest joint state, control messages in order) and wake the worker; one
+worker thread decodes, pairs the newest left/right images with equal `seq`, runs
+perception and the controller, and publishes. Older frames are dropped, never
+queued: the service always answers the newest pair, so it never builds a backlog.
+
+Each frame pair gets one joint command (zeros while idle, holding or halted, so a
+sim in lockstep never waits). Without fresh images or joint state for
+`stale_timeout_s` the service halts (`stale_images` / `stale_joint_state`), brakes
+at the acceleration limit, and resumes by itself when input returns.
+"""
+
+from __future__ import annotations
+
+import math
+import threading
+import time
+from collections import deque
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+import zenoh
+
+from qpservo.camera import PinholeCamera
+from qpservo.config import Config
+from qpservo.controller import Command, Controller, ControllerStatus, Observation, StereoTarget
+from qpservo.errors import InvalidInputError, QPServoError
+from qpservo.messages import (
+    Image,
+    JointState,
+    TargetRequest,
+    decode_camera_info,
+    decode_gripper,
+    decode_image,
+    decode_joint_state,
+    decode_json,
+    decode_target,
+    decode_trigger,
+    encode,
+    encode_error,
+    encode_gripper,
+    encode_joint_command,
+    integer,
+)
+from qpservo.mission import Mission, State
+from qpservo.perception.target import TargetTracker
+from qpservo.perception.tracker import GripperTracker
+from qpservo.robot import RobotModel, RobotSpec
+from qpservo.status import StatusCode
+from qpservo.transport import namespace
+
+JSON = zenoh.Encoding.APPLICATION_JSON
+SIDES = ("left", "right")
+IMAGES_KEPT = 4
+CONTROLS_KEPT = 4096
+FINGER_STILL_M_S = 0.005
+"""Finger speed below which a gripper action counts as settled [m/s or rad/s]."""
+
+_HALT_REASONS = {
+    StatusCode.UNREACHABLE: "unreachable",
+    StatusCode.FEATURE_LOST: "feature_lost",
+    StatusCode.QP_FAILED: "qp_failed",
+}
+
+
+@dataclass
+class Inbox:
+    """What the callbacks hand the worker (guarded by `lock`)."""
+
+    lock: threading.Lock = field(default_factory=threading.Lock)
+    wake: threading.Event = field(default_factory=threading.Event)
+    images: dict[str, dict[int, tuple[bytes, bytes, float]]] = field(default_factory=lambda: {s: {} for s in SIDES})
+    joint_state: tuple[bytes, float] | None = None
+    infos: dict[str, bytes] = field(default_factory=dict)
+    controls: deque[tuple[str, bytes]] = field(default_factory=lambda: deque(maxlen=CONTROLS_KEPT))
+
+
+class ServoService:
+    """One robot's servo service on an open Zenoh session."""
+
+    def __init__(self, session: zenoh.Session, spec: RobotSpec, config: Config, name: str) -> None:
+        self.session, self.spec, self.config = session, spec, config
+        self.ns = ns = namespace(name)
+        self.robot = RobotModel(spec)
+        self.inbox = Inbox()
+        self.mission = Mission()
+        self.controller: Controller | None = None
+        self.cameras: dict[str, PinholeCamera] = {}
+        self.trackers = {s: GripperTracker() for s in SIDES}
+        self.target_trackers: dict[str, TargetTracker] = {}
+        self.state: State = State.FAULT
+        self.reason: str | None = "no_camera_info"
+        self.last_status: ControllerStatus | None = None
+        self.frame_seq: int | None = None
+        self.latency_ms = math.nan
+        self._filter: deque[JointState] = deque(maxlen=config.service.joint_filter_frames)
+        self._joint_state: JointState | None = None
+        self._joint_state_s = -math.inf
+        self._frame_s = time.monotonic()
+        self._next_status_s = 0.0
+        self._last_published: tuple[Any, ...] = ()
+        self._last_stale_command_s = -math.inf
+        out = config.service.command_output
+        self._command_pubs = {
+            field_name: session.declare_publisher(f"{ns}/command/joint_{field_name}", encoding=JSON)
+            for field_name in ("velocity", "acceleration")
+            if out in (field_name, "both")
+        }
+        self._gripper_pub = session.declare_publisher(f"{ns}/command/gripper", encoding=JSON)
+        self._status_pub = session.declare_publisher(f"{ns}/status", encoding=JSON)
+        self._error_pub = session.declare_publisher(f"{ns}/errors", encoding=JSON)
+        subscriptions = {
+            f"{ns}/camera/left/image": self._on_image("left"),
+            f"{ns}/camera/right/image": self._on_image("right"),
+            f"{ns}/camera/left/info": self._on_info("left"),
+            f"{ns}/camera/right/info": self._on_info("right"),
+            f"{ns}/joint_state": self._on_joint_state,
+            **{f"{ns}/{key}": self._on_control(f"{ns}/{key}") for key in ("target", "gripper", "stop", "resume")},
+        }
+        self._subscribers = [session.declare_subscriber(k, cb) for k, cb in subscriptions.items()]
+        self._config_queryable = session.declare_queryable(f"{ns}/config", self._answer_config)
+        self._request_camera_info()
+
+    # ----------------------------------------------------------------- callbacks
+    def _on_image(self, side: str) -> Any:
+        key = f"{self.ns}/camera/{side}/image"
+
+        def callback(sample: zenoh.Sample) -> None:
+            arrival = time.monotonic()
+            attachment = sample.attachment.to_bytes() if sample.attachment is not None else b""
+            try:
+                seq = image_seq(attachment)
+            except InvalidInputError as exc:  # reported by the worker, in order
+                with self.inbox.lock:
+                    self.inbox.controls.append((key, f"!{exc}".encode()))
+                self.inbox.wake.set()
+                return
+            with self.inbox.lock:
+                images = self.inbox.images[side]
+                images[seq] = (sample.payload.to_bytes(), attachment, arrival)
+                while len(images) > IMAGES_KEPT:
+                    del images[min(images)]
+            self.inbox.wake.set()
+
+        return callback
+
+    def _on_info(self, side: str) -> Any:
+        def callback(sample: zenoh.Sample) -> None:
+            with self.inbox.lock:
+                self.inbox.infos[side] = sample.payload.to_bytes()
+            self.inbox.wake.set()
+
+        return callback
+
+    def _on_joint_state(self, sample: zenoh.Sample) -> None:
+        with self.inbox.lock:
+            self.inbox.joint_state = (sample.payload.to_bytes(), time.monotonic())
+
+    def _on_control(self, key: str) -> Any:
+        def callback(sample: zenoh.Sample) -> None:
+            with self.inbox.lock:
+                self.inbox.controls.append((key, sample.payload.to_bytes()))
+            self.inbox.wake.set()
+
+        return callback
+
+    def _answer_config(self, query: zenoh.Query) -> None:
+        query.reply(f"{self.ns}/config", encode({"robot": self.spec.name, **self.config.to_dict()}), encoding=JSON)
+
+    def _request_camera_info(self) -> None:
+        for side in SIDES:
+            for reply in self.session.get(f"{self.ns}/camera/{side}/info", timeout=1.0):
+                if reply.ok is not None:
+                    with self.inbox.lock:
+                        self.inbox.infos[side] = reply.ok.payload.to_bytes()
+
+    # -------------------------------------------------------------------- worker
+    def run(self, stop: threading.Event) -> None:
+        """Serve until `stop` is set; then brake to a stop and publish it."""
+        started_s = time.monotonic()
+        while not stop.is_set():
+            self.inbox.wake.wait(timeout=0.01)
+            self.inbox.wake.clear()
+            now = time.monotonic()
+            self._take_infos(now - started_s)
+            self._take_joint_state(now)
+            self._take_controls(now)
+            frame = self._take_pair()
+            if frame is not None:
+                self._on_frame(*frame)
+            self._check_stale(time.monotonic())
+            self._publish_status(time.monotonic())
+        self._publish_command(self._stop_command(), None)
+
+    def _take_infos(self, waited_s: float) -> None:
+        with self.inbox.lock:
+            infos, self.inbox.infos = self.inbox.infos, {}
+        for side, payload in infos.items():
+            try:
+                camera = decode_camera_info(payload)
+            except InvalidInputError as exc:
+                self._publish_error(f"{self.ns}/camera/{side}/info", str(exc))
+                continue
+            if side not in self.cameras or camera.to_info() != self.cameras[side].to_info():
+                self.cameras[side] = camera
+                self.controller = None
+        if self.controller is None and len(self.cameras) == 2:
+            try:
+                self.controller = Controller(self.robot, (self.cameras["left"], self.cameras["right"]),
+                                             self.config.controller)
+            except QPServoError as exc:
+                self.state, self.reason = State.FAULT, f"controller: {exc}"
+                return
+            self.state, self.reason = State.IDLE, None
+            if self.mission.active is not None:
+                self._activate(self.mission.active)
+        elif self.controller is None and waited_s > self.config.service.camera_info_timeout_s:
+            self.reason = "no_camera_info"
+
+    def _take_joint_state(self, now: float) -> None:
+        with self.inbox.lock:
+            item, self.inbox.joint_state = self.inbox.joint_state, None
+        if item is None:
+            return
+        try:
+            state = decode_joint_state(item[0], self.spec.controlled_joints)
+        except InvalidInputError as exc:
+            self._publish_error(f"{self.ns}/joint_state", str(exc))
+            return
+        self._filter.append(state)
+        self._joint_state, self._joint_state_s = self._filtered(state), item[1]
+
+    def _filtered(self, latest: JointState) -> JointState:
+        """Rolling average of the last `joint_filter_frames` joint states (same names)."""
+        same = [s for s in self._filter if s.names == latest.names]
+        if len(same) <= 1:
+            return latest
+        return JointState(latest.stamp, latest.seq, latest.names,
+                          np.mean([s.position for s in same], axis=0), np.mean([s.velocity for s in same], axis=0))
+
+    def _take_controls(self, now: float) -> None:
+        with self.inbox.lock:
+            controls = list(self.inbox.controls)
+            self.inbox.controls.clear()
+        for key, payload in controls:
+            try:
+                self._handle_control(key, payload, now)
+            except InvalidInputError as exc:
+                self._publish_error(key, str(exc))
+
+    def _handle_control(self, key: str, payload: bytes, now: float) -> None:
+        verb = key.rsplit("/", 1)[1]
+        if verb == "image":  # a camera image the callback could not even sequence
+            raise InvalidInputError(payload.decode()[1:])
+        if verb == "gripper":
+            self._gripper_pub.put(encode_gripper(now, decode_gripper(payload)))
+        elif verb == "stop":
+            decode_trigger(payload)
+            self.mission.stopped = True
+        elif verb == "resume":
+            decode_trigger(payload)
+            self.mission.stopped = False
+            if self.mission.active is not None:  # retry a target that stalled
+                self._activate(self.mission.active)
+        else:
+            self._submit_target(payload)
+        self._next_status_s = 0.0  # publish on every change
+
+    def _submit_target(self, payload: bytes) -> None:
+        if len(self.cameras) < 2:
+            raise InvalidInputError("target refused: the camera info of both cameras has not arrived yet")
+        sizes = [(self.cameras[s].width, self.cameras[s].height) for s in SIDES]
+        default_id = f"target-{time.time_ns()}"
+        request = decode_target(payload, sizes, default_id)
+        _stereo_target(request)  # validate before anything changes
+        if self.mission.submit(request):
+            self._activate(request)
+
+    def _activate(self, request: TargetRequest) -> None:
+        """Make `request` the controller's target (and start following it in the images)."""
+        self.target_trackers = {}
+        if self.controller is not None:
+            self.controller.set_target(_stereo_target(request))
+
+    def _take_pair(self) -> tuple[Image, Image, float] | None:
+        """The newest left/right images with equal `seq`; older ones are dropped, newer
+        unpaired ones wait for their partner."""
+        with self.inbox.lock:
+            left, right = self.inbox.images["left"], self.inbox.images["right"]
+            common = set(left) & set(right)
+            if not common:
+                return None
+            seq = max(common)
+            entries = {"left": left[seq], "right": right[seq]}
+            for images in (left, right):
+                for old in [k for k in images if k <= seq]:
+                    del images[old]
+        decoded = []
+        for side in SIDES:
+            payload, attachment, _ = entries[side]
+            try:
+                decoded.append(decode_image(payload, attachment))
+            except InvalidInputError as exc:
+                self._publish_error(f"{self.ns}/camera/{side}/image", str(exc))
+                return None
+        return decoded[0], decoded[1], max(entries["left"][2], entries["right"][2])
+
+    # --------------------------------------------------------------------- frames
+    def _on_frame(self, left: Image, right: Image, arrival_s: float) -> None:
+        now = time.monotonic()
+        self.frame_seq, self._frame_s = left.seq, now
+        joint_state = self._joint_state
+        if self.controller is None:
+            self._publish_command(self._zero_command(), left.seq, arrival_s)
+            return
+        if joint_state is None or now - self._joint_state_s > self.config.service.stale_timeout_s:
+            self.state, self.reason = State.HALTED, "stale_joint_state"
+            self._publish_command(self.controller.brake(), left.seq, arrival_s)
+            return
+        detections = {s: self.trackers[s].update(img.pixels) for s, img in zip(SIDES, (left, right), strict=True)}
+        self._follow_target((left, right))
+        observation = Observation(
+            joint_state.names, joint_state.position, joint_state.velocity,
+            tuple(d.fingertips_px if d.found else None for d in detections.values()),  # type: ignore[arg-type]
+        )
+        command = self._decide(observation, now)
+        self._publish_command(command, left.seq, arrival_s)
+
+    def _follow_target(self, images: tuple[Image, Image]) -> None:
+        """With `track_target`, move the controller's target with the clicked image patch."""
+        request = self.mission.active
+        if not self.config.service.track_target or request is None or self.controller is None:
+            return
+        for side, image in zip(SIDES, images, strict=True):
+            if side not in self.target_trackers:
+                click = request.left_px if side == "left" else request.right_px
+                try:
+                    self.target_trackers[side] = TargetTracker(image.pixels, click)
+                except InvalidInputError:
+                    return  # too close to the border to track: keep the click
+        tracked = [self.target_trackers[s].update(img.pixels) for s, img in zip(SIDES, images, strict=True)]
+        if all(t.found for t in tracked):
+            target = self.controller.target
+            if target is not None:
+                self.controller.retarget((float(tracked[0].px[0]), float(tracked[0].px[1])),
+                                         (float(tracked[1].px[0]), float(tracked[1].px[1])))
+
+    def _decide(self, observation: Observation, now: float) -> Command:
+        """Run the controller and turn its status into the service state."""
+        assert self.controller is not None
+        mission = self.mission
+        if mission.grasp is not None:
+            fingers_still = self._fingers_still(observation)
+            s = self.config.service
+            if mission.update_grasp(now, fingers_still, s.grasp_settle_s, s.grasp_timeout_s) and mission.active:
+                self._activate(mission.active)
+        if mission.stopped:
+            self.state, self.reason = State.HALTED, "stopped"
+            return self.controller.brake()
+        if mission.grasp is not None:
+            self.state, self.reason = State.GRASPING, None
+            return self.controller.brake()
+        if mission.active is None:
+            if self.controller.target is not None:
+                self.controller.set_target(None)
+            command, _ = self.controller.step(observation)
+            self.state = State.CONVERGED if mission.reached is not None else State.IDLE
+            self.reason = None
+            return command
+        command, status = self.controller.step(observation)
+        self.last_status = status
+        if status.code is StatusCode.CONVERGED:
+            action = mission.arrive(now)
+            if action is not None:
+                self._gripper_pub.put(encode_gripper(now, action))
+                self.state, self.reason = State.GRASPING, None
+            elif mission.active is not None:
+                self._activate(mission.active)
+                self.state, self.reason = State.SERVOING, None
+            else:
+                self.state, self.reason = State.CONVERGED, None
+            self._next_status_s = 0.0
+        elif status.code in _HALT_REASONS:
+            self.state, self.reason = State.HALTED, _HALT_REASONS[status.code]
+        else:
+            self.state, self.reason = State.SERVOING, None
+        return command
+
+    def _fingers_still(self, observation: Observation) -> bool:
+        index = {n: i for i, n in enumerate(observation.joint_names)}
+        speeds = [abs(observation.qdot[index[j]]) for j in self.spec.gripper_joints if j in index]
+        return all(v < FINGER_STILL_M_S for v in speeds)
+
+    def _check_stale(self, now: float) -> None:
+        if self.controller is None or now - self._frame_s <= self.config.service.stale_timeout_s:
+            return
+        self.state, self.reason = State.HALTED, "stale_images"
+        if now - self._last_stale_command_s >= self.controller.dt_s:
+            self._last_stale_command_s = now
+            self._publish_command(self.controller.brake(), None)
+
+    def _stop_command(self) -> Command:
+        return self.controller.brake() if self.controller is not None else self._zero_command()
+
+    def _zero_command(self) -> Command:
+        n = len(self.spec.controlled_joints)
+        return Command(self.spec.controlled_joints, np.zeros(n), np.zeros(n))
+
+    # ----------------------------------------------------------------- publishing
+    def _publish_command(self, command: Command, frame_seq: int | None, arrival_s: float | None = None) -> None:
+        now = time.monotonic()
+        values = {"velocity": command.velocity_rad_s, "acceleration": command.acceleration_rad_s2}
+        for field_name, publisher in self._command_pubs.items():
+            publisher.put(encode_joint_command(now, frame_seq, command.joint_names, values[field_name], field_name))
+        if arrival_s is not None:
+            self.latency_ms = (time.monotonic() - arrival_s) * 1e3
+
+    def _publish_error(self, key: str, reason: str) -> None:
+        self._error_pub.put(encode_error(time.time(), key, reason))
+
+    def status_message(self) -> dict[str, Any]:
+        status = self.last_status if self.state is not State.IDLE else None
+        with_angle = self.mission.active is not None and self.mission.active.angle_deg is not None
+        error = [] if status is None else status.error.tolist()
+        if with_angle and len(error) == 6:
+            error = [math.degrees(e) if i % 3 == 2 else e for i, e in enumerate(error)]
+        return {
+            "stamp": time.time(),
+            "state": self.state.value,
+            "reason": self.reason,
+            "target_id": self.mission.target_id,
+            "queue": len(self.mission.queue),
+            "error": error,
+            "error_norm_px": status.error_norm_px if status else 0.0,
+            "initial_error_norm_px": status.initial_error_norm_px if status else 0.0,
+            "frame_seq": self.frame_seq,
+            "latency_ms": self.latency_ms,
+            "qp": {
+                "solver": status.solver if status else self.config.controller.solver,
+                "solve_us": status.solve_us if status else 0.0,
+                "active": list(status.active_limits) if status else [],
+            },
+        }
+
+    def _publish_status(self, now: float) -> None:
+        key = (self.state, self.reason, self.mission.target_id, len(self.mission.queue))
+        if now < self._next_status_s and key == self._last_published:
+            return
+        self._last_published = key
+        self._next_status_s = now + 1.0 / self.config.service.status_rate_hz
+        self._status_pub.put(encode(self.status_message()))
+
+    def close(self) -> None:
+        """Undeclare every subscriber, queryable and publisher (before the session closes)."""
+        entities: list[Any] = [*self._subscribers, self._config_queryable, *self._command_pubs.values(),
+                               self._gripper_pub, self._status_pub, self._error_pub]
+        for entity in entities:
+            entity.undeclare()
+
+
+def _stereo_target(request: TargetRequest) -> StereoTarget:
+    angle = math.radians(request.angle_deg) if request.angle_deg is not None else None
+    return StereoTarget(request.left_px, request.right_px, angle, request.tolerance_px)
+
+
+def image_seq(attachment: bytes) -> int:
+    """The `seq` of an image from its attachment (the rest is checked by `decode_image`)."""
+    if not attachment:
+        raise InvalidInputError("image without its attachment {seq, stamp, width, height, encoding}")
+    return integer(decode_json(attachment), "seq")
