@@ -28,7 +28,7 @@ JSON = zenoh.Encoding.APPLICATION_JSON
 Status = dict[str, Any]
 
 
-class ServoTimeout(QPServoError, TimeoutError):
+class ServoTimeoutError(QPServoError, TimeoutError):
     """`wait_until` ran out of time; the message carries the last status seen."""
 
 
@@ -91,7 +91,7 @@ class ServoClient:
         for reply in self.session.get(f"{self.ns}/config", timeout=timeout_s):
             if reply.ok is not None:
                 return dict(json.loads(reply.ok.payload.to_bytes()))
-        raise ServoTimeout(f"no service answered {self.ns}/config within {timeout_s} s")
+        raise ServoTimeoutError(f"no service answered {self.ns}/config within {timeout_s} s")
 
     # ------------------------------------------------------------------- status
     def _on_status(self, sample: zenoh.Sample) -> None:
@@ -130,7 +130,7 @@ class ServoClient:
             return list(self._errors)
 
     def wait_until(self, predicate: Callable[[Status], bool], timeout_s: float) -> Status:
-        """Block until a status satisfies `predicate`; raise `ServoTimeout` after `timeout_s`."""
+        """Block until a status satisfies `predicate`; raise `ServoTimeoutError` after `timeout_s`."""
         deadline = time.monotonic() + timeout_s
         with self._lock:
             while True:
@@ -138,7 +138,7 @@ class ServoClient:
                     return self._status
                 remaining = deadline - time.monotonic()
                 if remaining <= 0:
-                    raise ServoTimeout(f"condition not met within {timeout_s} s; last status: {self._status}")
+                    raise ServoTimeoutError(f"condition not met within {timeout_s} s; last status: {self._status}")
                 self._lock.wait(remaining)
 
     def wait_for_errors(self, count: int, timeout_s: float) -> list[dict[str, Any]]:
@@ -148,7 +148,7 @@ class ServoClient:
             while len(self._errors) < count:
                 remaining = deadline - time.monotonic()
                 if remaining <= 0:
-                    raise ServoTimeout(f"{len(self._errors)} of {count} error messages within {timeout_s} s")
+                    raise ServoTimeoutError(f"{len(self._errors)} of {count} error messages within {timeout_s} s")
                 self._lock.wait(remaining)
             return list(self._errors)
 
