@@ -145,7 +145,8 @@ class SimNode:
                                                     congestion_control=block)
         self._truth_pub = session.declare_publisher(f"{ns}/sim/truth", encoding=JSON,
                                                     congestion_control=block)
-        self._error_pub = session.declare_publisher(f"{ns}/errors", encoding=JSON)
+        self._error_pub = session.declare_publisher(f"{ns}/errors", encoding=JSON,
+                                                    congestion_control=block)
         # One subscriber for every command key: Zenoh then runs its callbacks in arrival
         # order, so a gripper command sent before a frame's velocity command applies
         # with it (separate subscribers may run on different threads, reordered).

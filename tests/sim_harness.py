@@ -128,10 +128,16 @@ class SimClient:
             return list(self.errors)
 
     def camera(self, side: str) -> PinholeCamera:
-        """The published camera model, by query."""
-        replies = list(self.session.get(f"{NS}/camera/{side}/info", timeout=5.0))
-        assert replies and replies[0].ok is not None, f"no camera info for {side}"
-        return PinholeCamera.from_info(json.loads(replies[0].ok.payload.to_bytes()))
+        """The published camera model, by query (retried while the queryable is still
+        unknown to the router)."""
+        deadline = time.monotonic() + 10.0
+        while True:
+            replies = [r.ok for r in self.session.get(f"{NS}/camera/{side}/info", timeout=2.0)
+                       if r.ok is not None]
+            if replies:
+                return PinholeCamera.from_info(json.loads(replies[0].payload.to_bytes()))
+            assert time.monotonic() < deadline, f"no camera info for {side}"
+            time.sleep(0.05)
 
     def send_velocity(self, names: list[str], qdot: list[float], frame_seq: int) -> None:
         self.put("command/joint_velocity",
@@ -139,12 +145,13 @@ class SimClient:
 
     def put(self, key: str, message: dict[str, Any] | bytes) -> None:
         payload = message if isinstance(message, bytes) else json.dumps(message).encode()
-        self.session.put(f"{NS}/{key}", payload)
+        self.session.put(f"{NS}/{key}", payload, congestion_control=zenoh.CongestionControl.BLOCK)
 
     def reset(self) -> dict[str, Any]:
-        replies = list(self.session.get(f"{NS}/sim/reset", timeout=10.0))
-        assert replies and replies[0].ok is not None, "sim/reset did not answer"
-        return dict(json.loads(replies[0].ok.payload.to_bytes()))
+        replies = [r.ok for r in self.session.get(f"{NS}/sim/reset", timeout=10.0)
+                   if r.ok is not None]
+        assert replies, "sim/reset did not answer"
+        return dict(json.loads(replies[0].payload.to_bytes()))
 
     def close(self) -> None:
         for sub in self._subs:
