@@ -19,9 +19,11 @@ from qpservo.errors import QPServoError
 SUBCOMMANDS: dict[str, str] = {
     "router": "qpservo.router",
     "serve": "qpservo.serve",
+    "demo": "qpservo_clients.demo",
     "bench": "qpservo.bench",
     "perception-snapshot": "qpservo.perception.snapshot_cli",
     "sim": "qpservo_sim.cli",
+    "ui": "qpservo_clients.ui.cli",
 }
 
 

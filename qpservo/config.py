@@ -138,7 +138,7 @@ class ServiceConfig:
     """
 
     stale_timeout_s: float = 0.2
-    status_rate_hz: float = 10.0
+    status_rate_hz: float = 30.0
     command_output: str = "velocity"
     joint_filter_frames: int = 1
     track_target: bool = False

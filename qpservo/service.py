@@ -95,6 +95,7 @@ class ServoService:
         self.reason: str | None = "no_camera_info"
         self.last_status: ControllerStatus | None = None
         self.frame_seq: int | None = None
+        self.frame_stamp: float | None = None
         self.latency_ms = math.nan
         self._filter: deque[JointState] = deque(maxlen=config.service.joint_filter_frames)
         self._joint_state: JointState | None = None
@@ -311,7 +312,7 @@ class ServoService:
     # --------------------------------------------------------------------- frames
     def _on_frame(self, left: Image, right: Image, arrival_s: float) -> None:
         now = time.monotonic()
-        self.frame_seq, self._frame_s = left.seq, now
+        self.frame_seq, self.frame_stamp, self._frame_s = left.seq, left.stamp, now
         joint_state = self._joint_state
         if self.controller is None:
             self._publish_command(self._zero_command(), left.seq, arrival_s)
@@ -437,6 +438,7 @@ class ServoService:
             "error_norm_px": status.error_norm_px if status else 0.0,
             "initial_error_norm_px": status.initial_error_norm_px if status else 0.0,
             "frame_seq": self.frame_seq,
+            "frame_stamp": self.frame_stamp,
             "latency_ms": self.latency_ms,
             "qp": {
                 "solver": status.solver if status else self.config.controller.solver,

@@ -1,0 +1,55 @@
+"""`qpservo demo SCENARIO`: one of the paper's experiments in one command.
+
+Starts a router on a free loopback port, the sim (lockstep by default, so the run is
+the same on any machine), the service and a scripted user that clicks the scene's
+marker in both images; shows progress; ends with a report folder (`--out`).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+from typing import Any
+
+from qpservo_clients.report import TABLE_HEADER, table_rows, write_report
+from qpservo_clients.scenarios import SCENARIOS
+from qpservo_clients.scripted import run_scenario
+from tqdm import tqdm
+
+HELP = "run one of the paper's experiments end to end (router + sim + service + scripted client) with a report"
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("scenario", choices=sorted(SCENARIOS), metavar="SCENARIO",
+                        help=f"one of: {', '.join(sorted(SCENARIOS))}")
+    parser.add_argument("--out", type=Path, help="report folder (default: reports/SCENARIO)")
+    parser.add_argument("--seed", type=int, default=0, help="click-noise seed (default 0)")
+    parser.add_argument("--realtime", action="store_true", help="run the sim in real time instead of lockstep")
+    parser.add_argument("--timeout", type=float, default=240.0, help="give up after this many seconds (default 240)")
+
+
+def run(args: argparse.Namespace) -> int:
+    scenario = SCENARIOS[args.scenario]
+    out = args.out or Path("reports") / scenario.name
+    bar = tqdm(total=None, bar_format="{desc} [{elapsed}]", file=sys.stderr, mininterval=0.5)
+
+    def progress(status: dict[str, Any]) -> None:
+        bar.set_description_str(f"{scenario.name}: {status.get('state')} {status.get('target_id') or ''} "
+                                f"|e| = {status.get('error_norm_px', 0.0):6.1f} px", refresh=False)
+        bar.update(0)
+
+    record = run_scenario(scenario, seed=args.seed, timeout_s=args.timeout, lockstep=not args.realtime,
+                          log_dir=out / "logs", progress=progress)
+    bar.close()
+    summary = write_report(record, out)
+    print("\n".join([*TABLE_HEADER, *table_rows(summary)]))
+    lift = summary["lift"]
+    if lift is not None:
+        print(f"lift: {lift['object']} rose {lift['rise_m'] * 100:.1f} cm ({'held' if lift['held'] else 'NOT held'})")
+    print(f"report: {out / 'report.md'}")
+    ok = record.finished and all(t["reached"] for t in summary["targets"]) and (lift is None or lift["held"])
+    if not ok:
+        print(f"demo did not succeed: {record.failure or 'a target was not reached or the object not held'}",
+              file=sys.stderr)
+    return 0 if ok else 1

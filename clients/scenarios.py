@@ -1,0 +1,68 @@
+"""The paper's experiments as scripted scenarios: which scene, which clicks, what to check.
+
+A step is one click pair a person would make: on an object's tape marker (or a point
+`lift_m` above it, to lift what was grasped), optionally with an angle and a gripper
+action on arrival. The first step replaces, the others queue.
+
+Angles are the in-image angle of the finger line (DESIGN.md, paper Eq. 9). The paper
+quotes the gripper's approach instead, 90 degrees off: its "90 degree" vertical pick is
+a horizontal finger line here (0 degrees) and its "0 degree" place a vertical one (90).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+
+@dataclass(frozen=True)
+class Step:
+    """One target: the marker of truth object `target`, raised by `lift_m` [m]."""
+
+    target: str
+    angle_deg: float | None = None
+    on_arrival: str | None = None
+    lift_m: float = 0.0
+    label: str = ""
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A scripted run. `lifted` names an object that must end up `lift_check_m` higher."""
+
+    name: str
+    robot: str
+    scene: str
+    steps: tuple[Step, ...]
+    paper: str
+    lifted: str | None = None
+    lift_check_m: float = 0.05
+
+
+def _pick_and_lift(obj: str, lift_m: float) -> tuple[Step, ...]:
+    return (Step(obj, on_arrival="close", label="grasp"), Step(obj, lift_m=lift_m, label="lift"))
+
+
+SCENARIOS: dict[str, Scenario] = {
+    **{
+        f"panda-ball{suffix}": Scenario(
+            f"panda-ball{suffix}", "panda", f"ball-{trial}", _pick_and_lift("ball", 0.15),
+            f"Table I, trial {trial}", lifted="ball",
+        )
+        for trial, suffix in ((1, ""), (2, "-2"), (3, "-3"))
+    },
+    **{
+        f"panda-pitcher-{trial}": Scenario(
+            f"panda-pitcher-{trial}", "panda", f"pitcher-{trial}", _pick_and_lift("pitcher", 0.10),
+            f"Table II, trial {trial}", lifted="pitcher", lift_check_m=0.04,
+        )
+        for trial in (1, 2)
+    },
+    "panda-keyboard-box": Scenario(
+        "panda-keyboard-box", "panda", "keyboard-box",
+        (
+            Step("keyboard_box", angle_deg=0.0, on_arrival="close", label="pick"),
+            Step("place_spot", angle_deg=90.0, on_arrival="open", label="place"),
+        ),
+        "Tables III and IV",
+    ),
+}

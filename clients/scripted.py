@@ -1,0 +1,227 @@
+"""A scripted user: starts router + sim + service, "clicks" a scenario's targets like a
+person (the marker's projection plus about a pixel of click noise), and records the run.
+
+Ground truth (`{ns}/sim/truth`) is read here, on the evaluation side, only to place the
+clicks and to check the outcome; the service never sees it.
+"""
+
+from __future__ import annotations
+
+import json
+import threading
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from functools import partial
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import zenoh
+from qpservo_clients.client import ServoClient, ServoTimeoutError
+from qpservo_clients.scenarios import Scenario, Step
+
+from qpservo.camera import PinholeCamera
+from qpservo.launch import Stack
+from qpservo.messages import decode_camera_info, decode_image
+
+CLICK_NOISE_PX = 0.7
+"""Standard deviation of a person's click [px] (clipped to 1.5 px)."""
+
+
+@dataclass
+class Snapshot:
+    """A stereo pair the recorder kept, with the truth and the status at that moment."""
+
+    left: np.ndarray
+    right: np.ndarray
+    seq: int
+
+
+@dataclass
+class TargetRecord:
+    """One step of the scenario as it ran."""
+
+    step: Step
+    id: str
+    left_px: list[float]
+    right_px: list[float]
+    start: Snapshot | None = None
+    end: Snapshot | None = None
+
+
+@dataclass
+class RunRecord:
+    """Everything a report needs about one scripted run."""
+
+    scenario: Scenario
+    targets: list[TargetRecord]
+    statuses: list[dict[str, Any]]
+    truth_start: dict[str, Any]
+    truth_end: dict[str, Any]
+    rate_hz: float
+    finished: bool
+    failure: str | None = None
+    extra: dict[str, Any] = field(default_factory=dict)
+
+
+class _Latest:
+    """Latest truth and stereo pair from the sim, kept by tiny Zenoh callbacks."""
+
+    def __init__(self, session: zenoh.Session, ns: str) -> None:
+        self.lock = threading.Lock()
+        self.truth: dict[str, Any] | None = None
+        self.images: dict[str, dict[int, tuple[bytes, bytes]]] = {"left": {}, "right": {}}
+        self._subs = [session.declare_subscriber(f"{ns}/sim/truth", self._on_truth)]
+        for side in ("left", "right"):
+            self._subs.append(session.declare_subscriber(f"{ns}/camera/{side}/image", self._on_image(side)))
+
+    def _on_truth(self, sample: zenoh.Sample) -> None:
+        with self.lock:
+            self.truth = json.loads(sample.payload.to_bytes())
+
+    def _on_image(self, side: str) -> Callable[[zenoh.Sample], None]:
+        def callback(sample: zenoh.Sample) -> None:
+            attachment = sample.attachment.to_bytes() if sample.attachment is not None else b"{}"
+            seq = json.loads(attachment).get("seq", -1)
+            with self.lock:
+                kept = self.images[side]
+                kept[seq] = (sample.payload.to_bytes(), attachment)
+                for old in sorted(kept)[:-3]:
+                    del kept[old]
+
+        return callback
+
+    def pair(self) -> Snapshot | None:
+        with self.lock:
+            common = set(self.images["left"]) & set(self.images["right"])
+            if not common:
+                return None
+            seq = max(common)
+            entries = [self.images[s][seq] for s in ("left", "right")]
+        left, right = (decode_image(*e) for e in entries)
+        return Snapshot(left.pixels.copy(), right.pixels.copy(), seq)
+
+    def close(self) -> None:
+        for sub in self._subs:
+            sub.undeclare()
+
+
+def click_pixels(truth: dict[str, Any], cameras: Sequence[PinholeCamera], step: Step,
+                 rng: np.random.Generator) -> tuple[list[float], list[float]]:
+    """Where a person would click for `step`: the marker (raised by `lift_m`) in each image."""
+    marker = np.asarray(truth["objects"][step.target]["marker_world"], dtype=float)
+    point = marker + np.array([0.0, 0.0, step.lift_m])
+    clicks = []
+    for camera in cameras:
+        T = camera.T_parent_cam  # Panda cameras: parent frame "world"
+        px = camera.project(T[:3, :3].T @ (point - T[:3, 3]))
+        noise = np.clip(rng.normal(0.0, CLICK_NOISE_PX, 2), -1.5, 1.5)
+        clicks.append((px + noise).tolist())
+    return clicks[0], clicks[1]
+
+
+def _query_cameras(session: zenoh.Session, ns: str, timeout_s: float) -> tuple[PinholeCamera, PinholeCamera]:
+    cameras = []
+    deadline = time.monotonic() + timeout_s
+    for side in ("left", "right"):
+        while True:
+            replies = [r.ok for r in session.get(f"{ns}/camera/{side}/info", timeout=1.0) if r.ok is not None]
+            if replies:
+                cameras.append(decode_camera_info(replies[0].payload.to_bytes()))
+                break
+            if time.monotonic() > deadline:
+                raise ServoTimeoutError(f"no camera info on {ns}/camera/{side}/info within {timeout_s} s")
+    return cameras[0], cameras[1]
+
+
+def run_scenario(
+    scenario: Scenario,
+    seed: int = 0,
+    timeout_s: float = 240.0,
+    lockstep: bool = True,
+    sim_args: Sequence[str] = (),
+    serve_args: Sequence[str] = (),
+    log_dir: Path | None = None,
+    progress: Callable[[dict[str, Any]], None] | None = None,
+) -> RunRecord:
+    """Run `scenario` end to end through real processes and return what happened."""
+    rng = np.random.default_rng(seed)
+    name = scenario.robot
+    ns = f"qpservo/{name}"
+    with Stack(log_dir=log_dir) as stack:
+        sim_cmd = ["sim", scenario.robot, "--scene", scenario.scene, "--seed", str(seed), *sim_args]
+        stack.start("sim", [*sim_cmd, "--lockstep"] if lockstep else sim_cmd)
+        stack.start("serve", ["serve", "--robot", scenario.robot, *serve_args])
+        client = ServoClient(name=name, connect=[stack.endpoint])
+        latest = _Latest(client.session, ns)
+        statuses: list[dict[str, Any]] = []
+        client.subscribe(statuses.append)
+        if progress is not None:
+            client.subscribe(progress)
+        try:
+            return _drive(scenario, stack, client, latest, statuses, rng, timeout_s, ns)
+        finally:
+            latest.close()
+            client.close()
+
+
+def _wait(stack: Stack, predicate: Callable[[], bool], timeout_s: float, what: str) -> None:
+    deadline = time.monotonic() + timeout_s
+    while not predicate():
+        stack.check_alive()
+        if time.monotonic() > deadline:
+            raise ServoTimeoutError(f"timed out after {timeout_s:.0f} s waiting for {what}")
+        time.sleep(0.02)
+
+
+def _drive(scenario: Scenario, stack: Stack, client: ServoClient, latest: _Latest,
+           statuses: list[dict[str, Any]], rng: np.random.Generator, timeout_s: float, ns: str) -> RunRecord:
+    _wait(stack, lambda: latest.truth is not None and latest.pair() is not None, 60.0, "the sim's first frame")
+    _wait(stack, lambda: client.status is not None and client.status["state"] == "idle", 60.0, "the service")
+    cameras = _query_cameras(client.session, ns, 10.0)
+    assert latest.truth is not None
+    truth_start = latest.truth
+    targets = []
+    for k, step in enumerate(scenario.steps):
+        left, right = click_pixels(truth_start, cameras, step, rng)
+        mode = "replace" if k == 0 else "queue"
+        target_id = client.send_target((left[0], left[1]), (right[0], right[1]), step.angle_deg, mode,
+                                       step.on_arrival, target_id=f"{k}-{step.label or step.target}")
+        targets.append(TargetRecord(step, target_id, left, right))
+    failure = None
+    deadline = time.monotonic() + timeout_s
+    try:
+        for record in targets:
+            tid = record.id
+            _wait(stack, partial(_started, client, tid), max(deadline - time.monotonic(), 1.0),
+                  f"target {tid} to start")
+            record.start = latest.pair()
+            _wait(stack, partial(_done, client, tid), max(deadline - time.monotonic(), 1.0),
+                  f"target {tid} to be reached")
+            record.end = latest.pair()
+            status = client.status or {}
+            if status.get("state") == "halted":
+                failure = f"target {record.id} halted: {status.get('reason')}"
+                break
+        _wait(stack, lambda: (client.status or {}).get("state") in ("converged", "halted", "idle"), 10.0,
+              "the last gripper action")
+        time.sleep(0.5)  # let a grasped object settle before reading the truth
+    except ServoTimeoutError as exc:
+        failure = str(exc)
+    truth_end = latest.truth or truth_start
+    return RunRecord(scenario, targets, list(statuses), truth_start, truth_end, 30.0, failure is None, failure)
+
+
+def _started(client: ServoClient, target_id: str) -> bool:
+    status = client.status or {}
+    return status.get("target_id") == target_id and status.get("state") != "idle"
+
+
+def _done(client: ServoClient, target_id: str) -> bool:
+    """The target was reached (converged or grasping after it), or the run halted on it."""
+    status = client.status or {}
+    state, current = status.get("state"), status.get("target_id")
+    if current != target_id:
+        return current is not None and state == "servoing"  # the queue moved on past it
+    return state in ("converged", "grasping") or (state == "halted" and status.get("reason") != "stale_images")

@@ -1,0 +1,106 @@
+"""Start and stop the processes of a run: a router on a free loopback port, a sim, a service.
+
+Used by `qpservo demo`, `qpservo eval`, the UI and the end-to-end tests, so they all
+run the real commands (`python -m qpservo.cli ...`) over a real router.
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from collections.abc import Sequence
+from pathlib import Path
+from types import TracebackType
+
+import zenoh
+
+from qpservo.errors import QPServoError
+from qpservo.transport import free_loopback_endpoint, make_config
+
+
+class LaunchError(QPServoError):
+    """A child process did not start or died."""
+
+
+def wait_for_router(endpoint: str, timeout_s: float = 15.0) -> None:
+    """Block until a client session can open against `endpoint`."""
+    deadline = time.monotonic() + timeout_s
+    while True:
+        try:
+            zenoh.open(make_config("client", connect=[endpoint])).close()
+            return
+        except Exception as exc:
+            if time.monotonic() > deadline:
+                raise LaunchError(f"no Zenoh router answered on {endpoint} within {timeout_s} s") from exc
+            time.sleep(0.1)
+
+
+class Stack:
+    """A router plus any `qpservo` subcommands connected to it, stopped on exit.
+
+    Child processes get SIGTERM (the service then brakes and sends zero velocity), then
+    SIGKILL after `grace_s`. Their output goes to `log_dir` when given.
+    """
+
+    def __init__(self, log_dir: Path | None = None, grace_s: float = 5.0) -> None:
+        self.endpoint = free_loopback_endpoint()
+        self.log_dir = log_dir
+        self.grace_s = grace_s
+        self.processes: dict[str, subprocess.Popen[bytes]] = {}
+        self._logs: list[object] = []
+
+    def __enter__(self) -> Stack:
+        self.start("router", ["router", "--listen", self.endpoint], connect=False)
+        wait_for_router(self.endpoint)
+        return self
+
+    def __exit__(self, kind: type[BaseException] | None, exc: BaseException | None, tb: TracebackType | None) -> None:
+        self.close()
+
+    def start(self, name: str, arguments: Sequence[str], connect: bool = True) -> subprocess.Popen[bytes]:
+        """Run `qpservo ARGUMENTS` (with `--connect` to the router) as process `name`."""
+        command = [sys.executable, "-m", "qpservo.cli", *arguments]
+        if connect:
+            command += ["--connect", self.endpoint]
+        out: int | object = subprocess.DEVNULL
+        if self.log_dir is not None:
+            self.log_dir.mkdir(parents=True, exist_ok=True)
+            out = open(self.log_dir / f"{name}.log", "wb")  # noqa: SIM115 - closed in close()
+            self._logs.append(out)
+        env = {**os.environ, "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl")}
+        process = subprocess.Popen(command, stdout=out, stderr=subprocess.STDOUT, env=env)  # type: ignore[arg-type]
+        self.processes[name] = process
+        return process
+
+    def stop(self, name: str) -> int | None:
+        """SIGTERM process `name`, wait up to `grace_s`, then SIGKILL; returns its exit code."""
+        process = self.processes.pop(name, None)
+        if process is None:
+            return None
+        if process.poll() is None:
+            process.send_signal(signal.SIGTERM)
+            try:
+                process.wait(self.grace_s)
+            except subprocess.TimeoutExpired:
+                process.kill()
+                process.wait()
+        return process.returncode
+
+    def check_alive(self) -> None:
+        """Raise `LaunchError` naming any child that exited."""
+        dead = {name: p.returncode for name, p in self.processes.items() if p.poll() is not None}
+        if dead:
+            where = f" (logs in {self.log_dir})" if self.log_dir else ""
+            raise LaunchError(f"processes exited early: {dead}{where}")
+
+    def close(self) -> None:
+        """Stop every child, the router last."""
+        for name in [n for n in self.processes if n != "router"]:
+            self.stop(name)
+        self.stop("router")
+        for log in self._logs:
+            log.close()  # type: ignore[attr-defined]
+        self._logs.clear()
