@@ -1,7 +1,8 @@
 """The one `qpservo` command line.
 
 Each subcommand lives in its own module exposing `HELP: str`,
-`add_arguments(parser)` and `run(args) -> int`; this file only lists them and
+`add_arguments(parser)` and `run(args) -> int` (or names such an object in a module,
+`module:NAME`); this file only lists them and
 dispatches, importing a module when its subcommand runs. It is the composition
 root, the one place allowed to reach the sim and the clients.
 """
@@ -12,6 +13,7 @@ import argparse
 import importlib
 import sys
 from types import ModuleType
+from typing import Any
 
 from qpservo.errors import QPServoError
 
@@ -19,6 +21,11 @@ from qpservo.errors import QPServoError
 SUBCOMMANDS: dict[str, str] = {
     "router": "qpservo.router",
     "serve": "qpservo.serve",
+    "target": "qpservo_clients.verbs:TARGET",
+    "gripper": "qpservo_clients.verbs:GRIPPER",
+    "stop": "qpservo_clients.verbs:STOP",
+    "resume": "qpservo_clients.verbs:RESUME",
+    "status": "qpservo_clients.verbs:STATUS",
     "demo": "qpservo_clients.demo",
     "bench": "qpservo.bench",
     "perception-snapshot": "qpservo.perception.snapshot_cli",
@@ -27,8 +34,11 @@ SUBCOMMANDS: dict[str, str] = {
 }
 
 
-def _load(module_name: str) -> ModuleType:
-    return importlib.import_module(module_name)
+def _load(target: str) -> Any:
+    """`package.module` or `package.module:ATTRIBUTE` (an object with HELP, add_arguments, run)."""
+    module_name, _, attribute = target.partition(":")
+    module: ModuleType = importlib.import_module(module_name)
+    return getattr(module, attribute) if attribute else module
 
 
 def build_parser() -> argparse.ArgumentParser:
