@@ -184,14 +184,17 @@ class JointState:
     velocity: np.ndarray
 
 
-def decode_joint_state(payload: bytes, required: Sequence[str]) -> JointState:
-    """`{ns}/joint_state`; must name every joint in `required`, each once."""
+def decode_joint_state(payload: bytes, required: Sequence[str], known: Sequence[str]) -> JointState:
+    """`{ns}/joint_state`; must name every joint in `required`, each once, and only `known` ones."""
     message = decode_json(payload)
     names = message.get("name")
     if not isinstance(names, list) or not all(isinstance(n, str) for n in names):
         raise InvalidInputError("name must be a list of joint names (strings)")
     if len(set(names)) != len(names):
         raise InvalidInputError("name must not repeat a joint")
+    unknown = [n for n in names if n not in known]
+    if unknown:
+        raise InvalidInputError(f"unknown joints {unknown[:5]}: expected names from {list(known)}")
     missing = [j for j in required if j not in names]
     if missing:
         raise InvalidInputError(f"joint_state lacks joints {missing}")

@@ -1,9 +1,9 @@
 """The servo service: Zenoh in, `Controller.step`, Zenoh out (`qpservo serve`).
 
-Threads: Zenoh's callbacks only copy payloads into `Inbox` (latest few images per
-camera, latest joint state, control messages in order) and wake the worker; one
-worker thread decodes, pairs the newest left/right images with equal `seq`, runs
-perception and the controller, and publishes. Older frames are dropped, never
+Threads: Zenoh's callbacks only validate and store into `Inbox` (latest few images
+per camera as zero-copy views, latest joint state, control messages in order,
+rejections) and wake the worker; one worker thread pairs the newest left/right
+images with equal `seq`, runs perception and the controller, and publishes. Older frames are dropped, never
 queued: the service always answers the newest pair, so it never builds a backlog.
 
 Each frame pair gets one joint command (zeros while idle, holding or halted, so a
@@ -36,14 +36,12 @@ from qpservo.messages import (
     decode_gripper,
     decode_image,
     decode_joint_state,
-    decode_json,
     decode_target,
     decode_trigger,
     encode,
     encode_error,
     encode_gripper,
     encode_joint_command,
-    integer,
 )
 from qpservo.mission import Mission, State
 from qpservo.perception.target import TargetTracker
@@ -68,14 +66,22 @@ _HALT_REASONS = {
 
 @dataclass
 class Inbox:
-    """What the callbacks hand the worker (guarded by `lock`)."""
+    """What the callbacks hand the worker (guarded by `lock`). Callbacks validate what is
+    cheap to validate (JSON, sizes; images are zero-copy views), so every rejected
+    message gets its own entry in `errors`."""
 
     lock: threading.Lock = field(default_factory=threading.Lock)
     wake: threading.Event = field(default_factory=threading.Event)
-    images: dict[str, dict[int, tuple[bytes, bytes, float]]] = field(default_factory=lambda: {s: {} for s in SIDES})
-    joint_state: tuple[bytes, float] | None = None
-    infos: dict[str, bytes] = field(default_factory=dict)
+    images: dict[str, dict[int, tuple[Image, float]]] = field(default_factory=lambda: {s: {} for s in SIDES})
+    joint_state: tuple[JointState, float] | None = None
+    infos: dict[str, PinholeCamera] = field(default_factory=dict)
     controls: deque[tuple[str, bytes]] = field(default_factory=lambda: deque(maxlen=CONTROLS_KEPT))
+    errors: deque[tuple[str, str]] = field(default_factory=lambda: deque(maxlen=CONTROLS_KEPT))
+
+    def reject(self, key: str, reason: str) -> None:
+        with self.lock:
+            self.errors.append((key, reason))
+        self.wake.set()
 
 
 class ServoService:
@@ -106,13 +112,16 @@ class ServoService:
         self._last_stale_command_s = -math.inf
         out = config.service.command_output
         self._command_pubs = {
-            field_name: session.declare_publisher(f"{ns}/command/joint_{field_name}", encoding=JSON)
+            field_name: session.declare_publisher(f"{ns}/command/joint_{field_name}", encoding=JSON,
+                                                  congestion_control=zenoh.CongestionControl.BLOCK)
             for field_name in ("velocity", "acceleration")
             if out in (field_name, "both")
         }
         self._gripper_pub = session.declare_publisher(f"{ns}/command/gripper", encoding=JSON)
         self._status_pub = session.declare_publisher(f"{ns}/status", encoding=JSON)
-        self._error_pub = session.declare_publisher(f"{ns}/errors", encoding=JSON)
+        self._error_pub = session.declare_publisher(
+            f"{ns}/errors", encoding=JSON, congestion_control=zenoh.CongestionControl.BLOCK
+        )
         subscriptions = {
             f"{ns}/camera/left/image": self._on_image("left"),
             f"{ns}/camera/right/image": self._on_image("right"),
@@ -131,17 +140,15 @@ class ServoService:
 
         def callback(sample: zenoh.Sample) -> None:
             arrival = time.monotonic()
-            attachment = sample.attachment.to_bytes() if sample.attachment is not None else b""
+            attachment = sample.attachment.to_bytes() if sample.attachment is not None else None
             try:
-                seq = image_seq(attachment)
-            except InvalidInputError as exc:  # reported by the worker, in order
-                with self.inbox.lock:
-                    self.inbox.controls.append((key, f"!{exc}".encode()))
-                self.inbox.wake.set()
+                image = decode_image(sample.payload.to_bytes(), attachment)
+            except InvalidInputError as exc:
+                self.inbox.reject(key, str(exc))
                 return
             with self.inbox.lock:
                 images = self.inbox.images[side]
-                images[seq] = (sample.payload.to_bytes(), attachment, arrival)
+                images[image.seq] = (image, arrival)
                 while len(images) > IMAGES_KEPT:
                     del images[min(images)]
             self.inbox.wake.set()
@@ -149,16 +156,32 @@ class ServoService:
         return callback
 
     def _on_info(self, side: str) -> Any:
+        key = f"{self.ns}/camera/{side}/info"
+
         def callback(sample: zenoh.Sample) -> None:
-            with self.inbox.lock:
-                self.inbox.infos[side] = sample.payload.to_bytes()
-            self.inbox.wake.set()
+            self._store_info(side, key, sample.payload.to_bytes())
 
         return callback
 
-    def _on_joint_state(self, sample: zenoh.Sample) -> None:
+    def _store_info(self, side: str, key: str, payload: bytes) -> None:
+        try:
+            camera = decode_camera_info(payload)
+        except InvalidInputError as exc:
+            self.inbox.reject(key, str(exc))
+            return
         with self.inbox.lock:
-            self.inbox.joint_state = (sample.payload.to_bytes(), time.monotonic())
+            self.inbox.infos[side] = camera
+        self.inbox.wake.set()
+
+    def _on_joint_state(self, sample: zenoh.Sample) -> None:
+        arrival = time.monotonic()
+        try:
+            state = decode_joint_state(sample.payload.to_bytes(), self.spec.controlled_joints, self.robot.scalar_joints)
+        except InvalidInputError as exc:
+            self.inbox.reject(f"{self.ns}/joint_state", str(exc))
+            return
+        with self.inbox.lock:
+            self.inbox.joint_state = (state, arrival)
 
     def _on_control(self, key: str) -> Any:
         def callback(sample: zenoh.Sample) -> None:
@@ -173,10 +196,10 @@ class ServoService:
 
     def _request_camera_info(self) -> None:
         for side in SIDES:
-            for reply in self.session.get(f"{self.ns}/camera/{side}/info", timeout=1.0):
+            key = f"{self.ns}/camera/{side}/info"
+            for reply in self.session.get(key, timeout=1.0):
                 if reply.ok is not None:
-                    with self.inbox.lock:
-                        self.inbox.infos[side] = reply.ok.payload.to_bytes()
+                    self._store_info(side, key, reply.ok.payload.to_bytes())
 
     # -------------------------------------------------------------------- worker
     def run(self, stop: threading.Event) -> None:
@@ -186,25 +209,32 @@ class ServoService:
             self.inbox.wake.wait(timeout=0.01)
             self.inbox.wake.clear()
             now = time.monotonic()
+            self._publish_rejections()
             self._take_infos(now - started_s)
-            self._take_joint_state(now)
+            self._take_joint_state()
             self._take_controls(now)
             frame = self._take_pair()
             if frame is not None:
-                self._on_frame(*frame)
+                try:
+                    self._on_frame(*frame)
+                except QPServoError as exc:  # bad input that got this far: report, hold, go on
+                    self._publish_error(f"{self.ns}/camera", f"frame {frame[0].seq}: {exc}")
+                    self._publish_command(self._stop_command(), frame[0].seq)
             self._check_stale(time.monotonic())
             self._publish_status(time.monotonic())
         self._publish_command(self._stop_command(), None)
 
+    def _publish_rejections(self) -> None:
+        with self.inbox.lock:
+            errors = list(self.inbox.errors)
+            self.inbox.errors.clear()
+        for key, reason in errors:
+            self._publish_error(key, reason)
+
     def _take_infos(self, waited_s: float) -> None:
         with self.inbox.lock:
             infos, self.inbox.infos = self.inbox.infos, {}
-        for side, payload in infos.items():
-            try:
-                camera = decode_camera_info(payload)
-            except InvalidInputError as exc:
-                self._publish_error(f"{self.ns}/camera/{side}/info", str(exc))
-                continue
+        for side, camera in infos.items():
             if side not in self.cameras or camera.to_info() != self.cameras[side].to_info():
                 self.cameras[side] = camera
                 self.controller = None
@@ -221,18 +251,12 @@ class ServoService:
         elif self.controller is None and waited_s > self.config.service.camera_info_timeout_s:
             self.reason = "no_camera_info"
 
-    def _take_joint_state(self, now: float) -> None:
+    def _take_joint_state(self) -> None:
         with self.inbox.lock:
             item, self.inbox.joint_state = self.inbox.joint_state, None
-        if item is None:
-            return
-        try:
-            state = decode_joint_state(item[0], self.spec.controlled_joints)
-        except InvalidInputError as exc:
-            self._publish_error(f"{self.ns}/joint_state", str(exc))
-            return
-        self._filter.append(state)
-        self._joint_state, self._joint_state_s = self._filtered(state), item[1]
+        if item is not None:
+            self._filter.append(item[0])
+            self._joint_state, self._joint_state_s = self._filtered(item[0]), item[1]
 
     def _filtered(self, latest: JointState) -> JointState:
         """Rolling average of the last `joint_filter_frames` joint states (same names)."""
@@ -254,8 +278,6 @@ class ServoService:
 
     def _handle_control(self, key: str, payload: bytes, now: float) -> None:
         verb = key.rsplit("/", 1)[1]
-        if verb == "image":  # a camera image the callback could not even sequence
-            raise InvalidInputError(payload.decode()[1:])
         if verb == "gripper":
             self._gripper_pub.put(encode_gripper(now, decode_gripper(payload)))
         elif verb == "stop":
@@ -295,19 +317,11 @@ class ServoService:
             if not common:
                 return None
             seq = max(common)
-            entries = {"left": left[seq], "right": right[seq]}
+            (image_l, t_l), (image_r, t_r) = left[seq], right[seq]
             for images in (left, right):
                 for old in [k for k in images if k <= seq]:
                     del images[old]
-        decoded = []
-        for side in SIDES:
-            payload, attachment, _ = entries[side]
-            try:
-                decoded.append(decode_image(payload, attachment))
-            except InvalidInputError as exc:
-                self._publish_error(f"{self.ns}/camera/{side}/image", str(exc))
-                return None
-        return decoded[0], decoded[1], max(entries["left"][2], entries["right"][2])
+        return image_l, image_r, max(t_l, t_r)
 
     # --------------------------------------------------------------------- frames
     def _on_frame(self, left: Image, right: Image, arrival_s: float) -> None:
@@ -466,10 +480,3 @@ class ServoService:
 def _stereo_target(request: TargetRequest) -> StereoTarget:
     angle = math.radians(request.angle_deg) if request.angle_deg is not None else None
     return StereoTarget(request.left_px, request.right_px, angle, request.tolerance_px)
-
-
-def image_seq(attachment: bytes) -> int:
-    """The `seq` of an image from its attachment (the rest is checked by `decode_image`)."""
-    if not attachment:
-        raise InvalidInputError("image without its attachment {seq, stamp, width, height, encoding}")
-    return integer(decode_json(attachment), "seq")
