@@ -26,6 +26,7 @@ from qpservo.transport import make_config, namespace
 
 JSON = zenoh.Encoding.APPLICATION_JSON
 Status = dict[str, Any]
+ERRORS_KEPT = 10000
 
 
 class ServoTimeoutError(QPServoError, TimeoutError):
@@ -47,7 +48,7 @@ class ServoClient:
         self.session = session or zenoh.open(make_config("client", connect=connect, config_file=zenoh_config))
         self._lock = threading.Condition()
         self._status: Status | None = None
-        self._errors: deque[dict[str, Any]] = deque(maxlen=1000)
+        self._errors: deque[dict[str, Any]] = deque(maxlen=ERRORS_KEPT)
         self._listeners: list[Callable[[Status], None]] = []
         self._subscribers = [
             self.session.declare_subscriber(f"{self.ns}/status", self._on_status),

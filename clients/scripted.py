@@ -121,7 +121,8 @@ def click_pixels(truth: dict[str, Any], cameras: Sequence[PinholeCamera], step: 
     return clicks[0], clicks[1]
 
 
-def _query_cameras(session: zenoh.Session, ns: str, timeout_s: float) -> tuple[PinholeCamera, PinholeCamera]:
+def query_cameras(session: zenoh.Session, ns: str, timeout_s: float) -> tuple[PinholeCamera, PinholeCamera]:
+    """The left and right camera models the sim publishes (`{ns}/camera/*/info`)."""
     cameras = []
     deadline = time.monotonic() + timeout_s
     for side in ("left", "right"):
@@ -179,7 +180,7 @@ def _drive(scenario: Scenario, stack: Stack, client: ServoClient, latest: _Lates
            statuses: list[dict[str, Any]], rng: np.random.Generator, timeout_s: float, ns: str) -> RunRecord:
     _wait(stack, lambda: latest.truth is not None and latest.pair() is not None, 60.0, "the sim's first frame")
     _wait(stack, lambda: client.status is not None and client.status["state"] == "idle", 60.0, "the service")
-    cameras = _query_cameras(client.session, ns, 10.0)
+    cameras = query_cameras(client.session, ns, 10.0)
     assert latest.truth is not None
     truth_start = latest.truth
     targets = []

@@ -44,6 +44,7 @@ from qpservo.messages import (
     encode_joint_command,
 )
 from qpservo.mission import Mission, State
+from qpservo.perception.gripper import detector_params
 from qpservo.perception.target import TargetTracker
 from qpservo.perception.tracker import GripperTracker
 from qpservo.robot import RobotModel, RobotSpec
@@ -95,7 +96,8 @@ class ServoService:
         self.mission = Mission()
         self.controller: Controller | None = None
         self.cameras: dict[str, PinholeCamera] = {}
-        self.trackers = {s: GripperTracker() for s in SIDES}
+        detector = detector_params(spec.extra.get("perception"))  # robot TOML [perception]
+        self.trackers = {s: GripperTracker(detector) for s in SIDES}
         self.target_trackers: dict[str, TargetTracker] = {}
         self.state: State = State.FAULT
         self.reason: str | None = "no_camera_info"
@@ -182,6 +184,7 @@ class ServoService:
             return
         with self.inbox.lock:
             self.inbox.joint_state = (state, arrival)
+        self.inbox.wake.set()
 
     def _on_control(self, key: str) -> Any:
         def callback(sample: zenoh.Sample) -> None:
@@ -310,7 +313,9 @@ class ServoService:
 
     def _take_pair(self) -> tuple[Image, Image, float] | None:
         """The newest left/right images with equal `seq`; older ones are dropped, newer
-        unpaired ones wait for their partner."""
+        unpaired ones wait for their partner. A sim numbers its joint states like its
+        frames: while the latest joint state is the previous frame's, the pair waits for
+        its own (up to the stale timeout)."""
         with self.inbox.lock:
             left, right = self.inbox.images["left"], self.inbox.images["right"]
             common = set(left) & set(right)
@@ -318,10 +323,15 @@ class ServoService:
                 return None
             seq = max(common)
             (image_l, t_l), (image_r, t_r) = left[seq], right[seq]
+            arrival = max(t_l, t_r)
+            state_seq = self._joint_state.seq if self._joint_state is not None else None
+            behind = state_seq == seq - 1 and self.inbox.joint_state is None
+            if behind and time.monotonic() - arrival < self.config.service.stale_timeout_s:
+                return None
             for images in (left, right):
                 for old in [k for k in images if k <= seq]:
                     del images[old]
-        return image_l, image_r, max(t_l, t_r)
+        return image_l, image_r, arrival
 
     # --------------------------------------------------------------------- frames
     def _on_frame(self, left: Image, right: Image, arrival_s: float) -> None:
@@ -331,7 +341,8 @@ class ServoService:
         if self.controller is None:
             self._publish_command(self._zero_command(), left.seq, arrival_s)
             return
-        if joint_state is None or now - self._joint_state_s > self.config.service.stale_timeout_s:
+        same_frame = joint_state is not None and joint_state.seq == left.seq
+        if joint_state is None or (not same_frame and now - self._joint_state_s > self.config.service.stale_timeout_s):
             self.state, self.reason = State.HALTED, "stale_joint_state"
             self._publish_command(self.controller.brake(), left.seq, arrival_s)
             return
@@ -388,6 +399,8 @@ class ServoService:
         command, status = self.controller.step(observation)
         self.last_status = status
         if status.code is StatusCode.CONVERGED:
+            self.state, self.reason = State.CONVERGED, None
+            self._publish_status(now, force=True)  # every client sees each arrival
             action = mission.arrive(now)
             if action is not None:
                 self._gripper_pub.put(encode_gripper(now, action))
@@ -461,9 +474,9 @@ class ServoService:
             },
         }
 
-    def _publish_status(self, now: float) -> None:
+    def _publish_status(self, now: float, force: bool = False) -> None:
         key = (self.state, self.reason, self.mission.target_id, len(self.mission.queue))
-        if now < self._next_status_s and key == self._last_published:
+        if not force and now < self._next_status_s and key == self._last_published:
             return
         self._last_published = key
         self._next_status_s = now + 1.0 / self.config.service.status_rate_hz
