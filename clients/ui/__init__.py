@@ -1,0 +1,1 @@
+"""`qpservo ui`: the point-and-click web page (paper Fig. 2/5/11) over the public contract."""
