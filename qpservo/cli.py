@@ -31,6 +31,7 @@ SUBCOMMANDS: dict[str, str] = {
     "perception-snapshot": "qpservo.perception.snapshot_cli",
     "sim": "qpservo_sim.cli",
     "ui": "qpservo_clients.ui.cli",
+    "ui": "qpservo_clients.ui.cli",
 }
 
 
