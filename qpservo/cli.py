@@ -31,7 +31,6 @@ SUBCOMMANDS: dict[str, str] = {
     "perception-snapshot": "qpservo.perception.snapshot_cli",
     "sim": "qpservo_sim.cli",
     "ui": "qpservo_clients.ui.cli",
-    "ui": "qpservo_clients.ui.cli",
 }
 
 
