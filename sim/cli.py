@@ -39,7 +39,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--rate", type=float, default=30.0, metavar="HZ",
                         help="camera frame rate (default 30)")
     parser.add_argument("--name", metavar="ID", help="namespace qpservo/ID (default: the robot)")
-    parser.add_argument("--seed", type=int, default=0, help="seed of the calibration error")
+    parser.add_argument("--seed", type=int, default=0,
+                        help="seed of the calibration error, joint-state noise and scripted walk")
     parser.add_argument("--calib-error-mm", type=float, default=0.0, metavar="MM",
                         help="publish camera poses off by this translation (rendering stays true)")
     parser.add_argument("--calib-error-deg", type=float, default=0.0, metavar="DEG",
@@ -81,7 +82,7 @@ def run(args: argparse.Namespace) -> int:
     stop = threading.Event()
     for signum in (signal.SIGINT, signal.SIGTERM):
         signal.signal(signum, lambda *_: stop.set())
-    world = World(scene)
+    world = World(scene, seed=args.seed)
     session = open_session(args)
     node = SimNode(session, world, config)
     mode = "lockstep" if config.lockstep else "real time"

@@ -28,6 +28,7 @@ import numpy as np
 import zenoh
 from qpservo_sim.calibration import perturb_camera
 from qpservo_sim.commands import JointCommand, decode_gripper_command, decode_joint_command
+from qpservo_sim.noise import JointStateNoise
 from qpservo_sim.world import STEREO, World
 
 from qpservo.camera import PinholeCamera
@@ -125,6 +126,7 @@ class SimNode:
         self.seq = 0
         self._inbox = _Inbox()
         rng = np.random.default_rng(config.seed)
+        self._joint_noise = JointStateNoise(world.scene.joint_noise, config.seed)
         self.published_cameras: dict[str, PinholeCamera] = {
             side: perturb_camera(cam, config.calib_error_mm, config.calib_error_deg, rng)
             for side, cam in zip(STEREO, world.camera_models(), strict=True)
@@ -162,6 +164,7 @@ class SimNode:
         self._reset_queryable = session.declare_queryable(f"{ns}/sim/reset")
         self._next_info_s = 0.0
         self._frame_wall_s = time.monotonic()
+        self._applied: _Motion | None = None
 
     # -- Zenoh callbacks: decode, store, return ----------------------------------------
     def _on_command(self, sample: zenoh.Sample) -> None:
@@ -211,12 +214,13 @@ class SimNode:
 
     def _publish_frame(self) -> None:
         stamp = self.world.time_s
-        for side, image in zip(STEREO, self.world.render_stereo(), strict=True):
+        encoding = self.world.image_encoding
+        for side, image in zip(STEREO, self.world.camera_images(), strict=True):
             height, width = image.shape[:2]
             attachment = {"seq": self.seq, "stamp": stamp, "width": width, "height": height,
-                          "encoding": "rgb8"}
+                          "encoding": encoding}
             self._image_pub[side].put(image.tobytes(), attachment=json.dumps(attachment))
-        state = self.world.joint_state()
+        state = self._joint_noise.apply(self.world.joint_state())
         state["seq"] = self.seq
         self._state_pub.put(json.dumps(state))
         truth = self.world.truth()
@@ -253,8 +257,10 @@ class SimNode:
             self.world.hold()
         elif motion.kind == "velocity":
             self.world.apply_velocity(motion.command.names, motion.command.values)
-        else:
-            self.world.apply_acceleration(motion.command.names, motion.command.values)
+        elif motion is not self._applied:  # each acceleration command acts for one period
+            self.world.apply_acceleration(motion.command.names, motion.command.values,
+                                          duration_s=1.0 / self.config.rate_hz)
+        self._applied = motion
 
     def _advance_lockstep(self, period_s: float, stop: threading.Event) -> None:
         deadline = time.monotonic() + self.config.lockstep_wait_s

@@ -16,13 +16,14 @@ from __future__ import annotations
 
 import math
 import tomllib
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
 from typing import Any
 
 import mujoco
 import numpy as np
+from qpservo_sim.motion import MotionSpec, parse_motion
 
 from qpservo.errors import InvalidConfigError
 
@@ -92,6 +93,18 @@ class ObjectSpec:
         return euler_xyz_quat((0.0, 0.0, math.degrees(math.atan2(dy, dx))))
 
 
+IMAGE_ENCODINGS = ("rgb8", "mono8")
+
+
+@dataclass(frozen=True)
+class JointNoiseSpec:
+    """`[joint_state]`: zero-mean Gaussian noise on the published (not the true) joint state,
+    standard deviations [rad or m, rad/s or m/s]."""
+
+    position_std: float = 0.0
+    velocity_std: float = 0.0
+
+
 @dataclass(frozen=True)
 class Scene:
     """A parsed scene file. `build_spec()` composes the MuJoCo model."""
@@ -109,12 +122,25 @@ class Scene:
     impratio: float = 10.0
     elliptic_cone: bool = True
     quality: tuple[tuple[str, int], ...] = DEFAULT_QUALITY
+    image_encoding: str = "rgb8"
+    motion: MotionSpec | None = None
+    joint_noise: JointNoiseSpec = field(default_factory=lambda: JointNoiseSpec())
 
     def build_spec(self) -> mujoco.MjSpec:
         """The robot spec with stage, objects and cameras attached; CPU-cheap visuals."""
         spec = mujoco.MjSpec.from_file(str(self.robot.mjcf))
         for key in list(spec.keys):  # robot keyframes do not fit once objects add joints
             spec.delete(key)
+        if self.motion is not None:  # a scripted base: its free joint becomes a mocap pose
+            base = spec.body(self.motion.base_body)
+            if base is None or base.parent.name != "world":
+                raise InvalidConfigError(
+                    f"scene {self.name}: motion base_body {self.motion.base_body!r} must be a "
+                    "body directly under the world"
+                )
+            for joint in list(base.joints):
+                spec.delete(joint)
+            base.mocap = True
         spec.option.timestep = self.timestep_s
         spec.option.impratio = self.impratio  # stiff friction: grasped objects do not creep
         spec.option.cone = (mujoco.mjtCone.mjCONE_ELLIPTIC if self.elliptic_cone
@@ -244,8 +270,9 @@ def _load_robot(section: dict[str, Any]) -> RobotInfo:
         velocity_limits_rad_s=limits,
         gripper_joints=tuple(desc.get("gripper_joints", ())),
         gripper_actuator=str(section.get("gripper_actuator", "")),
-        gripper_open_m=float(desc.get("gripper_open_m", 0.0)),
-        gripper_closed_m=float(desc.get("gripper_closed_m", 0.0)),
+        # prismatic fingers give metres, hinge fingers (Atlas) radians
+        gripper_open_m=float(desc.get("gripper_open_m", desc.get("gripper_open_rad", 0.0))),
+        gripper_closed_m=float(desc.get("gripper_closed_m", desc.get("gripper_closed_rad", 0.0))),
         tcp_site=str(desc["tcp_site"]),
         fingertip_sites=tuple(desc.get("fingertip_sites", ())),
     )
@@ -278,12 +305,8 @@ def _parse(data: dict[str, Any], path: Path) -> Scene:
     )
     start = data.get("start", {})
     start_q = {str(k): float(v) for k, v in start.get("joints", {}).items()}
-    unknown = set(start_q) - set(robot.controlled_joints)
-    if unknown:
-        raise InvalidConfigError(
-            f"scene {path}: start joints {sorted(unknown)} are not controlled joints "
-            f"{list(robot.controlled_joints)}"
-        )
+    # start joints other than the controlled ones (a humanoid's neck, back, other arm) are
+    # checked against the compiled model by the World
     gripper = str(start.get("gripper", "open"))
     if gripper not in ("open", "close"):
         raise InvalidConfigError(
@@ -301,6 +324,14 @@ def _parse(data: dict[str, Any], path: Path) -> Scene:
     cone = str(physics.get("cone", "elliptic"))
     if cone not in ("elliptic", "pyramidal"):
         raise InvalidConfigError(f"scene {path}: physics.cone must be elliptic or pyramidal")
+    encoding = str(data.get("images", {}).get("encoding", "rgb8"))
+    if encoding not in IMAGE_ENCODINGS:
+        raise InvalidConfigError(f"scene {path}: images.encoding must be one of {IMAGE_ENCODINGS}")
+    noise = data.get("joint_state", {})
+    unknown_noise = set(noise) - {"position_noise_std", "velocity_noise_std"}
+    if unknown_noise or any(float(v) < 0.0 for v in noise.values()):
+        raise InvalidConfigError(f"scene {path}: [joint_state] takes position_noise_std and "
+                                 "velocity_noise_std >= 0")
     return Scene(
         name=str(data.get("name", path.stem)),
         description=str(data.get("description", "")),
@@ -315,4 +346,8 @@ def _parse(data: dict[str, Any], path: Path) -> Scene:
         impratio=float(physics.get("impratio", 10.0)),
         elliptic_cone=cone == "elliptic",
         quality=tuple(quality.items()),
+        image_encoding=encoding,
+        motion=parse_motion(data["motion"]) if "motion" in data else None,
+        joint_noise=JointNoiseSpec(float(noise.get("position_noise_std", 0.0)),
+                                   float(noise.get("velocity_noise_std", 0.0))),
     )

@@ -8,7 +8,18 @@ physics step the reference integrates the clipped command,
 and the servo target is `q_ref + (kv / kp) qdot_ref`, which cancels the servo's
 velocity damping, so `kp (q_ref - q) + kv (qdot_ref - qdot)` tracks the command.
 Holding still freezes `q_ref`. Gravity is compensated by the model (`gravcomp`).
-Acceleration commands integrate into the velocity command each step.
+Acceleration commands integrate into the velocity command each step, for the duration
+the command is given for (the node: one frame period), then the velocity holds.
+
+Scenes with a `[motion]` table drive the rest of the robot kinematically
+(`qpservo_sim.motion`): the base is a mocap body and the scripted joints (legs, back)
+are set, position and velocity, before every physics step, to the start posture plus
+the script's offsets; their servos get the same reference. Start-posture joints that
+are neither controlled nor scripted (neck, other arm) hold there on their servos.
+
+The joint state reports every joint of the robot (names without a `/`: attached
+snippets are prefixed): the controlled joints, the gripper joints, then the rest in
+model order. The base pose is not a joint: it is not reported.
 
 Cameras: MuJoCo cameras look along -z with y up; the optical frame (x right, y
 down, z forward) is that frame turned by pi about x. Intrinsics from the vertical
@@ -23,8 +34,10 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+import cv2
 import mujoco
 import numpy as np
+from qpservo_sim.motion import BodyMotion, BodyPose
 from qpservo_sim.scene import MARKER_SITE, OBJECT_BODY, Scene, load_scene
 
 from qpservo.camera import PinholeCamera
@@ -40,15 +53,36 @@ class World:
 
     Args:
         scene: a `Scene`, a built-in scene name (`ball-1`) or a scene TOML path.
+        seed: seeds the scripted motion's end jitter and sway phases (if any).
     """
 
-    def __init__(self, scene: Scene | str | Path = "ball-1") -> None:
+    def __init__(self, scene: Scene | str | Path = "ball-1", seed: int = 0) -> None:
         self.scene = scene if isinstance(scene, Scene) else load_scene(scene)
         self.model = self.scene.build_spec().compile()
         self.data = mujoco.MjData(self.model)
         robot = self.scene.robot
         self.arm_joints: tuple[str, ...] = robot.controlled_joints
-        self.joint_names: tuple[str, ...] = robot.controlled_joints + robot.gripper_joints
+        first = robot.controlled_joints + robot.gripper_joints
+        others = tuple(
+            name for i in range(self.model.njnt)
+            if (name := self.model.joint(i).name) and "/" not in name and name not in first
+            and int(self.model.jnt_type[i]) in (int(mujoco.mjtJoint.mjJNT_HINGE),
+                                                 int(mujoco.mjtJoint.mjJNT_SLIDE))
+        )
+        self.joint_names: tuple[str, ...] = first + others
+        self.motion = BodyMotion(self.scene.motion, seed) if self.scene.motion is not None else None
+        self._posture = {n: v for n, v in self.scene.start_q.items() if n not in self.arm_joints}
+        for name in self._posture:
+            if name not in others:
+                raise RobotModelError(f"scene {self.scene.name}: start joint {name!r} is not a joint "
+                                      f"of {robot.name}; joints: {list(self.joint_names)}")
+        self._posture_act = {n: self._joint_actuator(n) for n in others}
+        self._scripted: tuple[str, ...] = ()
+        if self.motion is not None:
+            script = self.motion.spec
+            self._mocap = int(self.model.body(script.base_body).mocapid[0])
+            self._scripted = tuple(n for n in others if n.endswith(("_hpy", "_kny", "_aky"))
+                                   or n in script.sway_joints_deg)
         self._qadr = np.array([self._joint(n).qposadr[0] for n in self.joint_names])
         self._dofadr = np.array([self._joint(n).dofadr[0] for n in self.joint_names])
         n_arm = len(self.arm_joints)
@@ -69,6 +103,7 @@ class World:
         self._q_ref = np.zeros(n_arm)
         self._qdot_cmd = np.zeros(n_arm)
         self._qddot_cmd: np.ndarray | None = None
+        self._qddot_left_s = math.inf
         self.reset()
 
     # -- model look-ups -------------------------------------------------------------
@@ -85,12 +120,18 @@ class World:
         return int(act)
 
     def _arm_actuator(self, joint: str) -> int:
+        act = self._joint_actuator(joint)
+        if act is None:
+            raise RobotModelError(f"no actuator drives joint {joint!r}")
+        return act
+
+    def _joint_actuator(self, joint: str) -> int | None:
         jid = self._joint(joint).id
         for act in range(self.model.nu):
             if (self.model.actuator_trntype[act] == mujoco.mjtTrn.mjTRN_JOINT
                     and self.model.actuator_trnid[act, 0] == jid):
                 return act
-        raise RobotModelError(f"no actuator drives joint {joint!r}")
+        return None
 
     @property
     def timestep_s(self) -> float:
@@ -115,8 +156,40 @@ class World:
         robot = self.scene.robot
         closed = self.scene.start_gripper == "close"
         opening = robot.gripper_closed_m if closed else robot.gripper_open_m
-        self.data.qpos[self._qadr[len(self.arm_joints):]] = opening
+        n_fingers = len(robot.gripper_joints)
+        self.data.qpos[self._qadr[len(self.arm_joints):len(self.arm_joints) + n_fingers]] = opening
+        for name in self.joint_names[len(self.arm_joints) + n_fingers:]:
+            value = self._posture.get(name, 0.0)
+            self.data.qpos[self._joint(name).qposadr[0]] = value
+            act = self._posture_act[name]
+            if act is not None:
+                self.data.ctrl[act] = value
+        self._apply_motion(0.0)
         mujoco.mj_forward(self.model, self.data)
+
+    # -- the scripted body -----------------------------------------------------------
+    def body_pose(self, t_s: float | None = None) -> BodyPose | None:
+        """The scripted base pose and joint offsets at `t_s` (default now); None if unscripted."""
+        if self.motion is None:
+            return None
+        return self.motion.pose(self.time_s if t_s is None else t_s)
+
+    def _apply_motion(self, t_s: float) -> None:
+        """Set the base and scripted joints to the script at `t_s` (velocity by differencing)."""
+        if self.motion is None:
+            return
+        now, ahead = self.motion.pose(t_s), self.motion.pose(t_s + self.timestep_s)
+        self.data.mocap_pos[self._mocap] = now.base_pos
+        self.data.mocap_quat[self._mocap] = now.base_quat
+        for name in self._scripted:
+            joint = self._joint(name)
+            q = self._posture.get(name, 0.0) + now.joint_offsets_rad.get(name, 0.0)
+            q_ahead = self._posture.get(name, 0.0) + ahead.joint_offsets_rad.get(name, 0.0)
+            self.data.qpos[joint.qposadr[0]] = q
+            self.data.qvel[joint.dofadr[0]] = (q_ahead - q) / self.timestep_s
+            act = self._posture_act[name]
+            if act is not None:
+                self.data.ctrl[act] = q
 
     def set_arm_q(self, q_rad: Sequence[float] | np.ndarray) -> None:
         """Place the arm at `q_rad` (controlled-joint order, clipped to the joint ranges),
@@ -160,9 +233,18 @@ class World:
         self._qdot_cmd = self._order(names, qdot_rad_s, "velocity")
         self._qddot_cmd = None
 
-    def apply_acceleration(self, names: Sequence[str], qddot_rad_s2: Sequence[float]) -> None:
-        """Command joint accelerations [rad/s^2], integrated into the velocity command."""
+    def apply_acceleration(self, names: Sequence[str], qddot_rad_s2: Sequence[float],
+                           duration_s: float | None = None) -> None:
+        """Command joint accelerations [rad/s^2], integrated into the velocity command for
+        `duration_s` of sim time (None: until the next command), then the velocity holds.
+
+        A bounded duration (the node passes one frame period) makes each command change
+        the velocity by exactly `qddot duration_s`, the controller's `v - v_prev`; else a
+        command applied a little longer than the controller assumed (whole physics steps,
+        a late successor) leaves a velocity residue and the arm drifts.
+        """
         self._qddot_cmd = self._order(names, qddot_rad_s2, "acceleration")
+        self._qddot_left_s = math.inf if duration_s is None else float(duration_s)
 
     def set_gripper(self, action: str) -> None:
         """`open` or `close` the gripper (a position servo on the finger opening)."""
@@ -178,15 +260,21 @@ class World:
         """Advance the physics by `dt_s` (rounded to whole physics steps, at least one)."""
         dt = self.timestep_s
         for _ in range(max(1, round(dt_s / dt))):
-            if self._qddot_cmd is not None:
-                self._qdot_cmd = np.clip(self._qdot_cmd + self._qddot_cmd * dt,
+            if self._qddot_cmd is not None and self._qddot_left_s > 0.0:
+                dt_a = min(dt, self._qddot_left_s)
+                self._qddot_left_s -= dt_a
+                self._qdot_cmd = np.clip(self._qdot_cmd + self._qddot_cmd * dt_a,
                                          -self.qdot_max, self.qdot_max)
             qdot = np.clip(self._qdot_cmd, -self.qdot_max, self.qdot_max)
             q_ref = np.clip(self._q_ref + qdot * dt, self.q_min, self.q_max)
             qdot_ref = (q_ref - self._q_ref) / dt
             self._q_ref = q_ref
             self.data.ctrl[self._arm_act] = q_ref + self._kv_over_kp * qdot_ref
+            self._apply_motion(self.time_s)
             mujoco.mj_step(self.model, self.data)
+        if self.motion is not None:
+            self._apply_motion(self.time_s)
+            mujoco.mj_forward(self.model, self.data)
 
     # -- observations ---------------------------------------------------------------
     def joint_state(self) -> dict[str, Any]:
@@ -244,7 +332,9 @@ class World:
 
     def truth(self) -> dict[str, Any]:
         """Ground truth (INTERFACE `sim/truth` without `seq`): q, TCP, object markers, and
-        (an extension) the fingertip marker sites, `fingertips: {site: {world, px}}`."""
+        (extensions) the fingertip marker sites, `fingertips: {site: {world, px}}`, and for a
+        scripted body `body: {phase, walk_end_s, base_pos, base_quat}` (phase `waiting`,
+        `walking` or `standing`)."""
         tcp = self.site_world(self.scene.robot.tcp_site)
         fingertips = {}
         for site in self.scene.robot.fingertip_sites:
@@ -258,7 +348,13 @@ class World:
                 "marker_world": marker.tolist(),
                 "marker_px": self.project(marker),
             }
+        extra: dict[str, Any] = {}
+        pose = self.body_pose()
+        if pose is not None and self.motion is not None:
+            extra["body"] = {"phase": pose.phase, "walk_end_s": self.motion.spec.walk_end_s,
+                             "base_pos": pose.base_pos.tolist(), "base_quat": pose.base_quat.tolist()}
         return {
+            **extra,
             "stamp": self.time_s,
             "q": self.data.qpos[self._qadr].tolist(),
             "tcp_world": tcp.tolist(),
@@ -279,6 +375,19 @@ class World:
     def render_stereo(self) -> tuple[np.ndarray, np.ndarray]:
         """The (left, right) RGB images, (H, W, 3) uint8."""
         return self.render(STEREO[0]), self.render(STEREO[1])
+
+    @property
+    def image_encoding(self) -> str:
+        """What the cameras deliver: `rgb8` or `mono8` (the scene's `[images] encoding`)."""
+        return self.scene.image_encoding
+
+    def camera_images(self) -> tuple[np.ndarray, np.ndarray]:
+        """The (left, right) images as the cameras deliver them: (H, W, 3) rgb8, or (H, W)
+        mono8 (BT.601 luma of the render, like a grayscale imager)."""
+        left, right = self.render_stereo()
+        if self.image_encoding == "mono8":
+            return (cv2.cvtColor(left, cv2.COLOR_RGB2GRAY), cv2.cvtColor(right, cv2.COLOR_RGB2GRAY))
+        return left, right
 
     def close(self) -> None:
         """Free the renderer's GL context."""

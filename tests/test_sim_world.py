@@ -27,8 +27,8 @@ def world() -> World:
 
 
 def test_builtin_scenes_are_the_papers() -> None:
-    assert list_scenes() == ["ball-1", "ball-2", "ball-3", "keyboard-box", "pitcher-1",
-                             "pitcher-2"]
+    assert list_scenes() == ["atlas-walk", "ball-1", "ball-2", "ball-3", "keyboard-box",
+                             "pitcher-1", "pitcher-2"]
     scene = load_scene("keyboard-box")
     assert {o.name for o in scene.objects} == {"keyboard_box", "place_spot"}
     assert scene.timestep_s <= 0.002

@@ -18,7 +18,9 @@ be nearly as good elsewhere. `found` is `confidence >= min_confidence`.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from collections.abc import Mapping
+from dataclasses import dataclass, field, fields, replace
+from typing import Any
 
 import numpy as np
 
@@ -42,11 +44,18 @@ class DetectorParams:
         elongation_ramp_mono, elongation_ramp_rgb: blob roundness sqrt(l_min / l_max).
             A marker partly hidden by its finger pad is less round; in rgb8 its centre
             comes from the outer arc, in mono8 (no colour to tell a marker from a white
-            link cut by the black hand) only round blobs are accepted.
+            link cut by the black hand) from the blob's centroid, and by default only
+            nearly round blobs are accepted.
         uncut_elongation: rounder blobs use the centroid, less round ones the outer arc.
         visible_fraction_ramp: blob area / area of its outer-arc circle (rgb8).
         dark_fraction_ramp: fraction of the blob's surround that is dark (black finger).
         radius_ratio_ramp: r_small / r_large of the pair (both at about the same depth).
+        radius_ratio_ramp_mono: the same for mono8, where a marker cut by its finger is
+            measured by its (smaller) visible blob. Atlas (`atlas.toml [perception]`)
+            loosens both mono8 ramps: its fingertips, 0.13 m apart at 0.5-0.8 m from the
+            head cameras, differ in depth by up to ~20 % and its finger shafts cut the
+            markers; the Panda keeps them tight (highlights on its white links are small
+            bright blobs too).
         separation_range_r: accepted marker distance in marker radii (the Panda's
             fingertips are 4.7 to 13.6 radii apart in 3D; projection shortens it).
         min_confidence: `found` threshold.
@@ -63,6 +72,7 @@ class DetectorParams:
     visible_fraction_ramp: tuple[float, float] = (0.45, 0.60)
     dark_fraction_ramp: tuple[float, float] = (0.02, 0.08)
     radius_ratio_ramp: tuple[float, float] = (0.80, 0.90)
+    radius_ratio_ramp_mono: tuple[float, float] = (0.80, 0.90)
     separation_range_r: tuple[float, float] = (2.5, 16.0)
     min_confidence: float = 0.5
     ambiguity_margin: float = 0.25
@@ -97,6 +107,32 @@ class GripperDetection:
     @staticmethod
     def not_found(reason: str, confidence: float = 0.0, searched: str = "full") -> GripperDetection:
         return GripperDetection(False, None, None, None, 0.0, confidence, reason, searched)
+
+
+def detector_params(overrides: Mapping[str, Any] | None) -> DetectorParams:
+    """`DetectorParams` with the named fields replaced (a robot TOML's `[perception]`
+    table: ramps as two-element lists).
+
+    Raises:
+        InvalidInputError: an unknown field or a malformed value.
+    """
+    if not overrides:
+        return DetectorParams()
+    names = {f.name for f in fields(DetectorParams)} - {"marker"}
+    unknown = sorted(set(overrides) - names)
+    if unknown:
+        raise InvalidInputError(f"unknown perception parameters {unknown}; expected some of {sorted(names)}")
+    values: dict[str, Any] = {}
+    for key, value in overrides.items():
+        default = getattr(DetectorParams(), key)
+        try:
+            values[key] = (tuple(float(v) for v in value) if isinstance(default, tuple)
+                           else float(value))
+        except (TypeError, ValueError) as exc:
+            raise InvalidInputError(f"perception parameter {key} is malformed: {value!r}") from exc
+        if isinstance(default, tuple) and len(values[key]) != len(default):
+            raise InvalidInputError(f"perception parameter {key} needs {len(default)} values")
+    return replace(DetectorParams(), **values)
 
 
 def _ramp(x: float, lo_hi: tuple[float, float]) -> float:
@@ -137,7 +173,7 @@ def _evaluate_pair(
     if not lo <= sep_r <= hi:
         return 0.0, np.zeros((2, 2)), 0.0
     ratio = min(ra, rb) / max(ra, rb)
-    conf = min(sa, sb, _ramp(ratio, p.radius_ratio_ramp))
+    conf = min(sa, sb, _ramp(ratio, p.radius_ratio_ramp if color else p.radius_ratio_ramp_mono))
     return conf, np.array([ca, cb]), radius
 
 

@@ -125,10 +125,12 @@ def find_candidates(
 ) -> list[tuple[float, float, float]]:
     """Coarse candidate blobs `(u, v, radius_px)` in full-image pixels.
 
-    Without `roi` the whole image is searched at `coarse_scale`; with
+    rgb8: without `roi` the whole image is searched at `coarse_scale`; with
     `roi = (u0, v0, u1, v1)` (half-open, full-image pixels) that window is searched
-    at full resolution.
+    at full resolution. mono8 is always searched at full resolution (see `_mono_mask`).
     """
+    if image.ndim == 2:
+        return _mono_candidates(image, params, roi)
     if roi is None:
         s = params.coarse_scale
         small = cv2.resize(image, None, fx=s, fy=s, interpolation=cv2.INTER_AREA)
@@ -143,23 +145,54 @@ def find_candidates(
     resp = marker_response(small)
     # the coarse image blurs small blobs: accept half the full-resolution response
     level = threshold_for(image, params) * (0.5 if s < 1.0 else 1.0)
-    if image.ndim == 2:
-        # brightness alone does not single out a marker against a bright wall or
-        # white links: keep what is brighter than its surround (white top-hat)
-        k = int(2 * np.ceil(params.max_radius_px * s) + 1)
-        kernel = cv2.getStructuringElement(cv2.MORPH_RECT, (k, k))
-        resp = cv2.morphologyEx(resp, cv2.MORPH_TOPHAT, kernel)
-        level = params.min_contrast * (0.5 if s < 1.0 else 1.0)
     _, mask = cv2.threshold(resp, level, 255, cv2.THRESH_BINARY)
+    return _blobs_of(mask, params, s, offset)
+
+
+def _mono_mask(gray: np.ndarray, params: MarkerParams) -> np.ndarray:
+    """Pixels that may belong to a marker in a mono8 image (255) [0-255 levels].
+
+        mask = (I >= min_response_mono) & (I - open_k(I) >= min_contrast),  k = 2 r_max + 1
+
+    Brightness alone also takes white links and a bright wall; the white top-hat alone
+    also takes the mid-grey background between two black fingers (a gap narrower than
+    `k` is "brighter than its surround" too), which then merges with the marker into a
+    blob too big to be one. Both together keep small, bright, isolated discs. Full
+    resolution: at half scale a 3 px marker beside a black finger blurs below threshold.
+    """
+    k = int(2 * np.ceil(params.max_radius_px) + 1)
+    kernel = cv2.getStructuringElement(cv2.MORPH_RECT, (k, k))
+    tophat = cv2.morphologyEx(gray, cv2.MORPH_TOPHAT, kernel)
+    bright = gray >= params.min_response_mono
+    return ((tophat >= params.min_contrast) & bright).astype(np.uint8) * 255
+
+
+def _mono_candidates(
+    gray: np.ndarray, params: MarkerParams, roi: tuple[int, int, int, int] | None
+) -> list[tuple[float, float, float]]:
+    offset = (0.0, 0.0)
+    if roi is not None:
+        u0, v0, u1, v1 = roi
+        gray = np.ascontiguousarray(gray[v0:v1, u0:u1])
+        offset = (float(u0), float(v0))
+    if gray.size == 0:
+        return []
+    return _blobs_of(_mono_mask(gray, params), params, 1.0, offset)
+
+
+def _blobs_of(
+    mask: np.ndarray, params: MarkerParams, scale: float, offset: tuple[float, float]
+) -> list[tuple[float, float, float]]:
+    """`(u, v, radius_px)` of each mask blob small enough to be a marker (full-image px)."""
     contours, _ = cv2.findContours(mask, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_SIMPLE)
     out: list[tuple[float, float, float]] = []
     for contour in contours:
         x, y, w, h = cv2.boundingRect(contour)
-        if max(w, h) > 2.5 * params.max_radius_px * s:
+        if max(w, h) > 2.5 * params.max_radius_px * scale:
             continue  # too big for a marker (a link, a wall)
-        u = (x + 0.5 * (w - 1) + 0.5) / s - 0.5 + offset[0]
-        v = (y + 0.5 * (h - 1) + 0.5) / s - 0.5 + offset[1]
-        out.append((float(u), float(v), float(0.5 * max(w, h) / s)))
+        u = (x + 0.5 * (w - 1) + 0.5) / scale - 0.5 + offset[0]
+        v = (y + 0.5 * (h - 1) + 0.5) / scale - 0.5 + offset[1]
+        out.append((float(u), float(v), float(0.5 * max(w, h) / scale)))
     return out
 
 
