@@ -2,9 +2,10 @@
 
 QP figures replay one recorded closed-loop servo run of the 7-DoF stereo task with
 every limit (velocity, acceleration, braking position, field of view, fingertip
-separation) and time, on the same states: our controller's solve per qpsolvers
-backend, the whole `Controller.step`, and a plain `mink.solve_ik` call on the same
-tasks and limits. Sim, perception and service figures come from their own modules.
+separation) and time, on the same states: our controller's build + solve per backend
+(`osqp` is the persistent warm-started workspace, `qpsolvers-X` and plain names go
+through qpsolvers), the whole `Controller.step`, and a plain `mink.solve_ik` call on
+the same tasks and limits with the same backend. Sim, perception and service figures come from their own modules.
 """
 
 from __future__ import annotations
@@ -21,11 +22,11 @@ from typing import Any
 
 import mink
 import numpy as np
-import qpsolvers
 
 from qpservo.benchmarking import summarize
 from qpservo.config import ControllerConfig
 from qpservo.controller import Controller, Observation, StereoTarget
+from qpservo.qp_backends import QPSOLVERS_PREFIX, WARM_OSQP, available_solvers
 from qpservo.robot import RobotModel
 
 HELP = "run the performance benchmarks and print (or save with --json) their figures"
@@ -69,7 +70,7 @@ def bench_qp(frames: int) -> dict[str, Any]:
     """`qp_solve_us` per solver, `controller_step_us`, and `mink_solve_ik_us` on the same states."""
     world, observations, target = record_servo_run(frames)
     results: dict[str, Any] = {"frames": len(observations), "solvers": {}}
-    for solver in sorted(qpsolvers.available_solvers):
+    for solver in available_solvers():
         controller = Controller(RobotModel(world.spec), world.cameras, ControllerConfig(solver=solver))
         solve_us, step_us, mink_us = [], [], []
         for obs in observations:
@@ -79,7 +80,8 @@ def bench_qp(frames: int) -> dict[str, Any]:
             _, status = controller.step(obs)
             step_us.append(time.perf_counter() - t0)
             solve_us.append(status.solve_us * 1e-6)
-            mink_us.append(_time_mink_solve_ik(controller, solver))
+            mink_us.append(_time_mink_solve_ik(controller, solver.removeprefix(QPSOLVERS_PREFIX)
+                                               if solver != WARM_OSQP else "osqp"))
         results["solvers"][solver] = {
             "qp_solve_us": summarize(solve_us, 1e6),
             "controller_step_us": summarize(step_us, 1e6),

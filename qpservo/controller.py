@@ -10,7 +10,8 @@ Each frame:
        s.t.    velocity, acceleration, position (braking) and field-of-view limits,
                dq = 0 on joints the controller does not command,
 
-   with `mink.build_ik` + `qpsolvers` (OSQP by default, any backend by name), and
+   with `mink.build_ik` and OSQP (a persistent warm-started workspace by default, or
+   any qpsolvers backend by name, see `qp_backends`), and
    clip `v = dq / dt` to the joint boxes so solver tolerance never leaks past a
    hard limit; or (mode `pinv`, the paper's Eq. 8) `v = -(alpha / dt) J^+ e`.
 
@@ -23,17 +24,15 @@ from __future__ import annotations
 
 import math
 import time
-import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass
 
 import mink
 import numpy as np
-import qpsolvers
 
 from qpservo.camera import PinholeCamera
 from qpservo.config import ControllerConfig
-from qpservo.errors import DegenerateFeatureError, InvalidCameraError, InvalidInputError, SolverError
+from qpservo.errors import DegenerateFeatureError, InvalidCameraError, InvalidInputError
 from qpservo.features import (
     StereoView,
     check_fingertips,
@@ -42,16 +41,10 @@ from qpservo.features import (
     stereo_error,
 )
 from qpservo.limits import AccelerationLimit, FieldOfViewLimit, FingertipSeparationLimit, PositionLimit
+from qpservo.qp_backends import QPSolver
 from qpservo.robot import RobotModel
 from qpservo.status import StatusCode
 from qpservo.tasks import StereoImageTask
-
-# Tolerance options per backend. OSQP (first-order) needs room to reach 1e-5 on these
-# small but stiff problems (pixel-scaled costs); polishing then makes it exact.
-_SOLVER_OPTIONS = {
-    "osqp": lambda eps: {"eps_abs": eps, "eps_rel": eps, "polish": True, "max_iter": 20000},
-    "proxqp": lambda eps: {"eps_abs": eps, "eps_rel": 0.0},
-}
 
 
 @dataclass(frozen=True)
@@ -135,10 +128,7 @@ class Controller:
         self.cameras = cameras
         self.config = config or ControllerConfig()
         c = self.config
-        if c.solver not in qpsolvers.available_solvers:
-            raise SolverError(
-                f"unknown or uninstalled QP solver {c.solver!r}: expected one of {sorted(qpsolvers.available_solvers)}"
-            )
+        self.qp = QPSolver(c.solver, c.solver_eps)
         self.dt_s = c.control_period_s
         self.acceleration_limit = AccelerationLimit(robot)
         self.position_limit = PositionLimit(robot, c.position_margin_rad)
@@ -169,6 +159,7 @@ class Controller:
         self.target: StereoTarget | None = None
         self._target_s: np.ndarray | None = None
         self._v_prev: np.ndarray | None = None
+        self._qdot_measured: np.ndarray | None = None
         self._reset_progress()
 
     # ----------------------------------------------------------------- targets
@@ -218,6 +209,7 @@ class Controller:
     def step(self, observation: Observation) -> tuple[Command, ControllerStatus]:
         """One control period: measured features + joint state -> joint command."""
         q, qdot = self._read_joint_state(observation)
+        self._qdot_measured = self._controlled(observation, qdot)
         self.robot.set_joint_positions(observation.joint_names, q)
         v_prev = self._v_prev if self._v_prev is not None else self._controlled(observation, qdot)
         self.acceleration_limit.previous_velocity = v_prev
@@ -343,17 +335,7 @@ class Controller:
         problem = mink.build_ik(
             self.robot.configuration, tasks, self.dt_s, damping=1e-9, limits=limits, constraints=list(constraints)
         )
-        eps = self.config.solver_eps
-        options = _SOLVER_OPTIONS.get(self.config.solver, lambda eps: {})(eps)
-        try:
-            with warnings.catch_warnings():
-                warnings.simplefilter("ignore")  # qpsolvers warns on dense->sparse and inexact exits
-                solution = qpsolvers.solve_problem(problem, solver=self.config.solver, **options)
-        except Exception:  # a backend error is a failed solve, never a crash
-            return None
-        if not solution.found or solution.x is None or not np.all(np.isfinite(solution.x)):
-            return None
-        return np.asarray(solution.x)
+        return self.qp.solve(problem)
 
     def joint_velocity_box(self) -> tuple[np.ndarray, np.ndarray]:
         """Intersection of the velocity, acceleration and position boxes [rad/s]."""
@@ -394,6 +376,16 @@ class Controller:
         self._v_prev = v
         return Command(self.robot.spec.controlled_joints, v, (v - v_prev) / self.dt_s)
 
+    def _acceleration(self, v: np.ndarray, v_prev: np.ndarray) -> np.ndarray:
+        """`(v - v_prev) / dt + k (v_prev - qdot_measured)`, within the acceleration limits
+        (k = `velocity_feedback_1_s`; the feedback term only with a measurement)."""
+        a = (v - v_prev) / self.dt_s
+        k = self.config.velocity_feedback_1_s
+        if k > 0.0 and self._qdot_measured is not None:
+            a_max = self.robot.spec.acceleration_limits_rad_s2
+            a = np.clip(a + k * (v_prev - self._qdot_measured), -a_max, a_max)
+        return np.asarray(a)
+
     def _brake(self, v_prev: np.ndarray, code: StatusCode, error: np.ndarray) -> tuple[Command, ControllerStatus]:
         """Slow down toward zero as fast as the acceleration limit allows."""
         step = self.robot.spec.acceleration_limits_rad_s2 * self.dt_s
@@ -412,7 +404,7 @@ class Controller:
             lo, hi = self.joint_velocity_box()
             v = np.clip(v, lo, np.maximum(lo, hi))
         self._v_prev = v
-        command = Command(self.robot.spec.controlled_joints, v, (v - v_prev) / self.dt_s)
+        command = Command(self.robot.spec.controlled_joints, v, self._acceleration(v, v_prev))
         with_angle = self.target is not None and self.target.with_angle
         norms = pixel_error_norms(error, with_angle) if error.size else np.zeros(0)
         status = ControllerStatus(

@@ -17,7 +17,7 @@ from qpservo.status import StatusCode
 WORLD = KinematicWorld()
 CONTROLLERS = {
     (solver, eps): Controller(RobotModel(WORLD.spec), WORLD.cameras, ControllerConfig(solver=solver, solver_eps=eps))
-    for solver in ("osqp", "daqp")
+    for solver in ("osqp", "qpsolvers-osqp", "daqp")
     for eps in (1e-8, 1e-6, 1e-4, 1e-2)
 }
 unit = st.floats(0.0, 1.0)
