@@ -15,7 +15,7 @@ from typing import Any
 
 from qpservo.errors import InvalidConfigError
 
-CONTROL_MODES = ("qp", "pinv")
+CONTROL_MODES = ("qp", "pinv", "pbvs")
 COMMAND_OUTPUTS = ("velocity", "acceleration", "both")
 
 
@@ -24,7 +24,9 @@ class ControllerConfig:
     """Gains, weights, limit margins and tolerances of `Controller`.
 
     Attributes:
-        mode: `qp` (the constrained QP) or `pinv` (the paper's law, Eq. 8, no limits).
+        mode: `qp` (the constrained QP), `pinv` (the paper's law, Eq. 8, no limits), or
+            `pbvs` (baseline: triangulate the target with the calibration, servo the
+            model's TCP to it under the same limits; points only).
         solver: a qpsolvers backend name (`osqp`, `daqp`, `proxqp`, ...).
         solver_eps: absolute and relative tolerance passed to the solver.
         control_period_s: time each command is applied for (the camera frame period).
@@ -42,12 +44,19 @@ class ControllerConfig:
         fov_gain: fraction of the distance to the field-of-view bound allowed per period.
         min_fingertip_separation_ratio: image distance between the fingertips kept above
             this fraction of its value with the fingers parallel to the image plane.
+        max_tcp_speed_m_s: cap on the commanded TCP speed in `pbvs` mode.
+        pbvs_tolerance_m: `pbvs` counts the target reached this close (model TCP).
         tolerance_px: each camera's point error counted as reached.
         tolerance_angle_deg: each camera's angle error counted as reached.
         settle_frames: consecutive frames within tolerance to declare convergence.
         stall_window_s: no progress for this long means the target is unreachable.
         stall_min_improvement_px: progress smaller than this does not count.
         stall_min_improvement_frac: ... nor smaller than this fraction of the best error.
+        velocity_feedback_1_s: with acceleration output, the command is
+            `(v - v_prev) / dt + k (v_prev - qdot_measured)`: a robot that integrates the
+            accelerations (Atlas's whole-body controller) otherwise keeps any velocity the
+            controller did not know about (the noisy first measurement, a disturbance) as
+            a constant drift. 0 disables it [1/s].
     """
 
     mode: str = "qp"
@@ -66,12 +75,15 @@ class ControllerConfig:
     fov_margin_px: float = 12.0
     fov_gain: float = 0.2
     min_fingertip_separation_ratio: float = 0.5
+    max_tcp_speed_m_s: float = 0.3
+    pbvs_tolerance_m: float = 0.001
     tolerance_px: float = 2.0
     tolerance_angle_deg: float = 2.0
     settle_frames: int = 5
     stall_window_s: float = 1.5
     stall_min_improvement_px: float = 0.3
     stall_min_improvement_frac: float = 0.02
+    velocity_feedback_1_s: float = 0.0
 
     def __post_init__(self) -> None:
         if self.mode not in CONTROL_MODES:
@@ -82,12 +94,13 @@ class ControllerConfig:
         _check_range(self, "min_fingertip_separation_ratio", 0.0, 1.0)
         for name in (
             "solver_eps", "control_period_s", "max_feature_speed_px_s", "max_angle_speed_rad_s",
-            "angle_weight_px_per_rad", "tolerance_px", "tolerance_angle_deg", "stall_window_s",
+            "angle_weight_px_per_rad", "tolerance_px",
+            "max_tcp_speed_m_s", "pbvs_tolerance_m", "tolerance_angle_deg", "stall_window_s",
         ):
             _check_range(self, name, 0.0, math.inf, low_open=True)
         for name in (
             "posture_cost", "damping_cost", "lm_damping", "position_margin_rad", "fov_margin_px",
-            "stall_min_improvement_px", "stall_min_improvement_frac",
+            "stall_min_improvement_px", "stall_min_improvement_frac", "velocity_feedback_1_s",
         ):
             _check_range(self, name, 0.0, math.inf)
         if self.settle_frames < 1:

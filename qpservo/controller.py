@@ -44,7 +44,8 @@ from qpservo.limits import AccelerationLimit, FieldOfViewLimit, FingertipSeparat
 from qpservo.qp_backends import QPSolver
 from qpservo.robot import RobotModel
 from qpservo.status import StatusCode
-from qpservo.tasks import StereoImageTask
+from qpservo.tasks import StereoImageTask, TcpPositionTask
+from qpservo.triangulation import triangulate
 
 
 @dataclass(frozen=True)
@@ -141,6 +142,7 @@ class Controller:
         self.separation_limit = FingertipSeparationLimit(self.view, c.min_fingertip_separation_ratio, c.fov_gain)
         frozen = sorted(set(range(robot.nv)) - set(robot.controlled_dofs.tolist()))
         self.frozen_dofs = mink.DofFreezingTask(robot.model, frozen) if frozen else None
+        self.position_task = TcpPositionTask(robot, c.alpha, c.max_tcp_speed_m_s * self.dt_s, c.lm_damping)
         self.posture_task = mink.PostureTask(robot.model, cost=c.posture_cost, gain=c.posture_gain)
         self.damping_task = mink.DampingTask(robot.model, cost=c.damping_cost)
         self._image_tasks = {
@@ -199,6 +201,7 @@ class Controller:
         self._initial_error_norm_px = math.nan
         self._sticky: StatusCode | None = None
         self._posture_q: np.ndarray | None = None
+        self._pbvs_point_w: np.ndarray | None = None
 
     def reset(self) -> None:
         """Forget the target and the previous command (e.g. after the robot was reset)."""
@@ -230,13 +233,15 @@ class Controller:
         except DegenerateFeatureError:  # fingertips measured on top of each other
             return self._brake(v_prev, StatusCode.FEATURE_LOST, np.zeros(0))
         error = stereo_error(s, target_s, with_angle)
-        code = self._update_progress(error, target, with_angle)
-        if code is not StatusCode.SERVOING:
-            return self._brake(v_prev, code, error)
         try:
             self.view.update()
         except InvalidCameraError:  # the model puts a fingertip behind a camera: no Jacobian
             return self._brake(v_prev, StatusCode.QP_FAILED, error)
+        if self.config.mode == "pbvs":
+            return self._step_pbvs(v_prev, error)
+        code = self._update_progress(error, target, with_angle)
+        if code is not StatusCode.SERVOING:
+            return self._brake(v_prev, code, error)
         if with_angle and not self._angle_defined_in_model():
             # the model's finger line points at a camera: servo the points this frame
             error, with_angle = np.delete(error, [2, 5]), False
@@ -274,23 +279,29 @@ class Controller:
         return np.array([values[index[j]] for j in self.robot.spec.controlled_joints])
 
     def _update_progress(self, error: np.ndarray, target: StereoTarget, with_angle: bool) -> StatusCode:
+        """Image-space progress: converged within `tolerance_px` (and the angle tolerance)."""
         c = self.config
         norms = pixel_error_norms(error, with_angle)
         if math.isnan(self._initial_error_norm_px):
             self._initial_error_norm_px = float(np.linalg.norm(norms))
-        if self._sticky is not None:
-            return self._sticky
         within = bool(np.all(norms <= target.tolerance_px))
         if with_angle:
             within &= bool(np.all(np.abs(error[2::3]) <= math.radians(c.tolerance_angle_deg)))
+        return self._progress(within, float(np.linalg.norm(self._image_tasks[with_angle].cost * error)))
+
+    def _progress(self, within: bool, weighted_error: float) -> StatusCode:
+        """Converged after `settle_frames` within tolerance; unreachable when `weighted_error`
+        has not improved for `stall_window_s`; both sticky until the next target."""
+        c = self.config
+        if self._sticky is not None:
+            return self._sticky
         self._settled_frames = self._settled_frames + 1 if within else 0
         if self._settled_frames >= c.settle_frames:
             self._sticky = StatusCode.CONVERGED
             return self._sticky
-        weighted = float(np.linalg.norm(self._image_tasks[with_angle].cost * error))
         needed = max(c.stall_min_improvement_px, c.stall_min_improvement_frac * self._best_weighted_error)
-        if weighted < self._best_weighted_error - needed or not math.isfinite(self._best_weighted_error):
-            self._best_weighted_error = weighted
+        if weighted_error < self._best_weighted_error - needed or not math.isfinite(self._best_weighted_error):
+            self._best_weighted_error = weighted_error
             self._frames_since_progress = 0
         else:
             self._frames_since_progress += 1
@@ -299,6 +310,23 @@ class Controller:
             return self._sticky
         return StatusCode.SERVOING
 
+    def _step_pbvs(self, v_prev: np.ndarray, error: np.ndarray) -> tuple[Command, ControllerStatus]:
+        """Position-based baseline: triangulate the target with the (possibly wrong)
+        calibration once, then servo the model's TCP there, ignoring the images."""
+        assert self._target_s is not None and self.target is not None
+        if self.target.with_angle:
+            raise InvalidInputError("pbvs mode servos points only: send targets without angle_deg")
+        if math.isnan(self._initial_error_norm_px):
+            self._initial_error_norm_px = float(np.linalg.norm(pixel_error_norms(error, False)))
+        if self._pbvs_point_w is None:
+            self._pbvs_point_w = triangulate(self.robot, self.cameras, self._target_s[:2], self._target_s[2:4])
+        self.position_task.set_target(self._pbvs_point_w)
+        e_m = float(np.linalg.norm(self.position_task.compute_error(self.robot.configuration)))
+        code = self._progress(e_m <= self.config.pbvs_tolerance_m, e_m * 1e3)  # weighted in mm
+        if code is not StatusCode.SERVOING:
+            return self._brake(v_prev, code, error)
+        return self._solve_qp(self.position_task, v_prev, error)
+
     # ------------------------------------------------------------- the solvers
     def _pinv_velocity(self, task: StereoImageTask) -> np.ndarray:
         """The paper's law (Eq. 8): `v = -(alpha / dt) J^+ e`, no limits."""
@@ -306,9 +334,7 @@ class Controller:
         e = task.compute_error(self.robot.configuration)
         return np.asarray(-(task.gain / self.dt_s) * (np.linalg.pinv(J) @ e))
 
-    def _solve_qp(
-        self, task: StereoImageTask, v_prev: np.ndarray, error: np.ndarray
-    ) -> tuple[Command, ControllerStatus]:
+    def _solve_qp(self, task: mink.Task, v_prev: np.ndarray, error: np.ndarray) -> tuple[Command, ControllerStatus]:
         if self._posture_q is None:  # the posture the null space keeps: where this target started
             self._posture_q = self.robot.configuration.q.copy()
         self.posture_task.set_target(self._posture_q)

@@ -18,6 +18,7 @@ import numpy as np
 
 from qpservo.errors import InvalidInputError
 from qpservo.features import StereoView, features_per_camera, pixel_error_norms
+from qpservo.robot import RobotModel
 
 
 class StereoImageTask(mink.Task):
@@ -77,3 +78,33 @@ class StereoImageTask(mink.Task):
     def compute_jacobian(self, configuration: mink.Configuration) -> np.ndarray:
         """`ds/dq` (k, nv) of the model features (the view must be updated at `configuration`)."""
         return self.view.features(self.with_angle)[1]
+
+
+class TcpPositionTask(mink.Task):
+    """The position-based baseline's task: bring the model's TCP to a 3-D point.
+
+    `e = p_tcp(q) - p*` [m] with `J = J_tcp` (world frame, `mj_jac`); the gain is lowered
+    so the TCP moves at most `max_step_m` per period, as the image task limits pixels.
+    """
+
+    def __init__(self, robot: RobotModel, alpha: float, max_step_m: float, lm_damping: float = 0.0) -> None:
+        super().__init__(cost=np.full(3, 1000.0), gain=alpha, lm_damping=lm_damping)  # [1/m] -> mm-scale
+        self.robot = robot
+        self.alpha = alpha
+        self.max_step_m = max_step_m
+        self.target_w: np.ndarray | None = None
+
+    def set_target(self, point_w: np.ndarray) -> None:
+        self.target_w = np.asarray(point_w, dtype=float)
+
+    def compute_error(self, configuration: mink.Configuration) -> np.ndarray:
+        if self.target_w is None:
+            raise InvalidInputError("TcpPositionTask has no target point: call set_target first")
+        error = self.robot.site_position(self.robot.spec.tcp_site) - self.target_w
+        norm = float(np.linalg.norm(error))
+        self.gain = min(self.alpha, self.max_step_m / norm) if norm > 0 else self.alpha
+        return np.asarray(error)
+
+    def compute_jacobian(self, configuration: mink.Configuration) -> np.ndarray:
+        tcp = self.robot.spec.tcp_site
+        return self.robot.point_jacobian(tcp, self.robot.site_position(tcp))[0]

@@ -12,7 +12,7 @@ from qpservo_sim.kinematic import START_Q, KinematicWorld
 from qpservo.config import ControllerConfig
 from qpservo.controller import Controller, ControllerStatus, StereoTarget
 from qpservo.errors import InvalidInputError, SolverError
-from qpservo.features import camera_features, project_fingertips
+from qpservo.features import camera_features, pixel_error_norms, project_fingertips
 from qpservo.robot import RobotModel
 from qpservo.status import StatusCode
 
@@ -175,3 +175,26 @@ def test_lost_fingertip_brakes_and_reports_feature_lost() -> None:
     assert status.code is StatusCode.FEATURE_LOST
     assert 0.0 <= np.linalg.norm(command.velocity_rad_s) < moving
     assert math.isfinite(status.initial_error_norm_px)
+
+
+def test_pbvs_baseline_reaches_the_triangulated_point_and_misses_with_a_wrong_calibration() -> None:
+    """PBVS trusts the calibration: exact with true cameras, off by the error with wrong ones;
+    stereo IBVS closes the loop on pixels and reaches the target either way."""
+    goal = visible_q(KinematicWorld(), np.random.default_rng(11), 0.4)
+    true_world = KinematicWorld()
+    target = target_from(true_world, goal, False, tol_px=0.5)
+    shifted = []
+    for cam in true_world.cameras:
+        T = cam.T_parent_cam.copy()
+        T[:3, 3] += [0.0, 0.02, 0.0]  # 2 cm calibration error
+        shifted.append(dataclasses.replace(cam, T_parent_cam=T))
+    outcomes = {}
+    for mode, cams in (("pbvs", true_world.cameras), ("pbvs-wrong", tuple(shifted)), ("qp-wrong", tuple(shifted))):
+        world = KinematicWorld()  # measures with the TRUE cameras
+        controller = Controller(RobotModel(world.spec), cams, ControllerConfig(mode=mode.split("-")[0]))
+        controller.set_target(target)
+        statuses, _, _ = run(world, controller, 900)
+        outcomes[mode] = (statuses[-1].code, max(pixel_error_norms(statuses[-1].error, False)))
+    assert outcomes["pbvs"][0] is StatusCode.CONVERGED and outcomes["pbvs"][1] < 1.0
+    assert outcomes["pbvs-wrong"][0] is StatusCode.CONVERGED and outcomes["pbvs-wrong"][1] > 5.0
+    assert outcomes["qp-wrong"][0] is StatusCode.CONVERGED and outcomes["qp-wrong"][1] <= 0.5
