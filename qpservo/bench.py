@@ -114,10 +114,22 @@ def _section(name: str) -> Callable[[argparse.Namespace], dict[str, Any]]:
         sim_bench = importlib.import_module("qpservo_sim.bench")
         return lambda args: {**sim_bench.bench_render_stereo(), **sim_bench.bench_sim_step()}
     if name == "perception":
-        perception_bench = importlib.import_module("qpservo.perception.bench")
-        return lambda args: perception_bench.bench_perception_stereo()
+        return lambda args: _bench_perception_on_rendered_pair()
     service_bench = importlib.import_module("qpservo.service_bench")
     return lambda args: service_bench.bench_image_to_command()
+
+
+def _bench_perception_on_rendered_pair() -> dict[str, Any]:
+    """Perception timed on a real MuJoCo render of `ball-1` (gripper + taped ball)."""
+    perception_bench = importlib.import_module("qpservo.perception.bench")
+    world = importlib.import_module("qpservo_sim.world").World("ball-1")
+    try:
+        images = world.render_stereo()
+        marker = world.truth()["objects"]["ball"]["marker_px"]
+    finally:
+        world.close()
+    targets = (tuple(marker["left"]), tuple(marker["right"]))
+    return dict(perception_bench.bench_perception_stereo(images=images, targets_px=targets))
 
 
 def run(args: argparse.Namespace) -> int:

@@ -149,5 +149,5 @@ def test_calibration_error_is_seeded(world: World) -> None:
 def test_benchmarks_report_medians() -> None:
     render = bench_render_stereo(repeats=10)
     step = bench_sim_step(repeats=200)
-    assert 0.0 < render["render_stereo_ms"] < 200.0
-    assert 0.0 < step["sim_step_us"] < 5000.0
+    assert 0.0 < render["render_stereo_ms"]["p50"] < 200.0
+    assert 0.0 < step["sim_step_us"]["p50"] < 5000.0
