@@ -36,7 +36,7 @@ class FrameEncoder:
 
     def __init__(self, feed: Feed, hub: Hub, fps: float = 15.0, quality: int = 80) -> None:
         self.feed, self.hub, self.period_s, self.quality = feed, hub, 1.0 / fps, quality
-        self._last_s: dict[str, float] = {}
+        self._due_s: dict[str, float] = {}
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._run, name="ui-frames", daemon=True)
         self._thread.start()
@@ -47,12 +47,12 @@ class FrameEncoder:
             pending.update(self.feed.take_raw(timeout_s=0.0 if pending else 0.2))
             now = time.monotonic()
             for side in list(pending):
-                if now - self._last_s.get(side, -1e9) >= self.period_s:
-                    self._last_s[side] = now
+                due = self._due_s.get(side, now)
+                if now >= due:  # a fixed schedule, so the mean rate is `fps` whatever the camera's jitter
+                    self._due_s[side] = max(due + self.period_s, now - self.period_s)
                     self._encode(side, *pending.pop(side))
             if pending:  # wait for the earliest due side, without spinning
-                due = min(self._last_s[s] + self.period_s for s in pending)
-                self._stop.wait(max(due - time.monotonic(), 0.0))
+                self._stop.wait(max(min(self._due_s[s] for s in pending) - time.monotonic(), 0.0))
 
     def _encode(self, side: str, payload: bytes, attachment: bytes, arrival_s: float) -> None:
         try:

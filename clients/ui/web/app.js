@@ -12,6 +12,7 @@ const ui = {
   // Exposed as window.qpui for people poking at the page and for the browser test.
   frames: { left: 0, right: 0 },
   frameTimes: { left: [], right: [] },
+  maxFrameGapMs: { left: 0, right: 0 },   // longest wait between two drawn frames (reset by hand)
   clickLatencyMs: [],   // pointerdown -> click drawn
   acks: [],             // {id, action, serverMs, serviceMs}
   notices: [],
@@ -165,7 +166,10 @@ function drawView(side) {
       const p = [t[0] + e[0], t[1] + e[1]];
       if (e.length === 3 && target.angle_deg !== null && target.angle_deg !== undefined) angleLine(g, p, target.angle_deg + e[2], 30 * s, "#c77dff", 2.5 * s, false);
       const norm = Math.hypot(e[0], e[1]);
-      if (norm > 1.5) arrow(g, p, t, "#ff4d4d", 3 * s);
+      if (norm > 14 * s) {  // stop short of the target so the head shows beside its cross
+        const f = 1 - 10 * s / norm;
+        arrow(g, p, [p[0] + (t[0] - p[0]) * f, p[1] + (t[1] - p[1]) * f], "#ff4d4d", 3 * s);
+      }
       dot(g, p, 5.5 * s, "#c77dff");
       text(g, `e = ${fmt(norm)} px`, p[0] + 16 * s, p[1] - 14 * s, "#ffd0d0", 14 * s);
     }
@@ -250,6 +254,7 @@ function countFrame(side) {
   const now = performance.now();
   ui.frames[side] += 1;
   const times = ui.frameTimes[side];
+  if (times.length) ui.maxFrameGapMs[side] = Math.max(ui.maxFrameGapMs[side], now - times[times.length - 1]);
   times.push(now);
   while (times.length && now - times[0] > 2000) times.shift();
   const fps = times.length > 1 ? (times.length - 1) * 1000 / (times[times.length - 1] - times[0]) : 0;
@@ -491,8 +496,9 @@ async function simple(action, body, label) {
   const ms = performance.now() - t0;
   ui.acks.push({ id: null, action, serverMs: ms, serviceMs: null });
   clearNotice();
-  $("ack").textContent = `${label} (${ms.toFixed(0)} ms)`;
-  logLine(label, "ok");
+  const text = typeof label === "function" ? label(answer) : label;
+  $("ack").textContent = `${text} (${ms.toFixed(0)} ms)`;
+  logLine(text, "ok");
 }
 
 function setupControls() {
@@ -503,7 +509,7 @@ function setupControls() {
   $("resume").addEventListener("click", () => simple("resume", {}, "resume sent"));
   $("gripper-open").addEventListener("click", () => simple("gripper", { action: "open" }, "gripper open sent"));
   $("gripper-close").addEventListener("click", () => simple("gripper", { action: "close" }, "gripper close sent"));
-  $("clear-queue").addEventListener("click", () => simple("clear_queue", {}, "queue cleared"));
+  $("clear-queue").addEventListener("click", () => simple("clear_queue", {}, (a) => (a.cleared ? `dropped ${a.cleared} queued target(s)` : "the queue was already empty")));
   $("angle").addEventListener("input", () => {
     const a = readAngle();
     if (Number.isNaN(a)) notice(`The approach angle must be a number of degrees (or empty for none), not "${$("angle").value.trim()}".`);
@@ -525,9 +531,8 @@ function connect() {
   source.addEventListener("targets", (e) => { st.targets = JSON.parse(e.data); renderQueue(); markDirty("left"); markDirty("right"); });
   source.addEventListener("rejected", (e) => {
     const err = JSON.parse(e.data);
-    const who = err.source === "service" ? "Refused by the service" : "UI server";
-    logLine(`${who} (${err.key}): ${err.reason}`, "error");
-    if (err.source === "service") notice(`${who}: ${err.reason}`);
+    if (err.source === "service") notice(`Refused by the service (${err.key}): ${err.reason}`);
+    else logLine(`UI server (${err.key}): ${err.reason}`, "error");
   });
 }
 

@@ -1,0 +1,201 @@
+"""The UI server over a real router, with a stand-in robot (camera info, images, errors) on Zenoh:
+frames as JPEG over server-sent events, page requests checked and relayed on the public keys."""
+
+from __future__ import annotations
+
+import base64
+import json
+import queue
+import time
+import urllib.error
+import urllib.request
+from collections.abc import Iterator
+from typing import Any
+
+import cv2
+import numpy as np
+import pytest
+import zenoh
+from qpservo_clients.ui.app import UIApp
+
+from qpservo.camera import PinholeCamera, look_at
+from qpservo.launch import Stack
+from qpservo.messages import encode, image_attachment
+from qpservo.transport import make_config
+
+NAME = "uitest"
+NS = f"qpservo/{NAME}"
+W, H = 320, 240
+
+
+def info(side: str) -> dict[str, Any]:
+    y = 0.15 if side == "left" else -0.15
+    K = np.array([[350.0, 0.0, 159.5], [0.0, 350.0, 119.5], [0.0, 0.0, 1.0]])
+    cam = PinholeCamera(W, H, K, T_parent_cam=look_at(np.array([2.0, y, 0.6]), np.array([0.4, 0.0, 0.3])))
+    return cam.to_info()
+
+
+@pytest.fixture(scope="module")
+def endpoint() -> Iterator[str]:
+    """One real router for the module (a `qpservo router` process)."""
+    with Stack() as stack:
+        yield stack.endpoint
+
+
+@pytest.fixture(scope="module")
+def robot(endpoint: str) -> Iterator[zenoh.Session]:
+    """A stand-in robot: answers the camera-info queries, as a sim does, and publishes what tests ask."""
+    zenoh_session = zenoh.open(make_config("client", connect=[endpoint]))
+    queryables = [
+        zenoh_session.declare_queryable(
+            f"{NS}/camera/{side}/info",
+            lambda q, side=side: q.reply(f"{NS}/camera/{side}/info", encode(info(side))))
+        for side in ("left", "right")
+    ]
+    yield zenoh_session
+    for q in queryables:
+        q.undeclare()
+    zenoh_session.close()
+
+
+@pytest.fixture(scope="module")
+def ui(endpoint: str, robot: zenoh.Session) -> Iterator[UIApp]:
+    session = zenoh.open(make_config("client", connect=[endpoint]))
+    app = UIApp(session, NAME, port=0, fps=20)
+    deadline = time.monotonic() + 10
+    while len(app.feed.cameras()) < 2:
+        assert time.monotonic() < deadline, "the UI never got the camera info"
+        time.sleep(0.05)
+    yield app
+    app.close()
+    session.close()
+
+
+def post(app: UIApp, action: str, body: bytes | dict[str, Any]) -> tuple[int, dict[str, Any]]:
+    data = body if isinstance(body, bytes) else json.dumps(body).encode()
+    request = urllib.request.Request(app.url + f"api/{action}", data=data, method="POST",
+                                     headers={"Content-Type": "application/json"})
+    try:
+        with urllib.request.urlopen(request, timeout=5) as response:
+            return response.status, json.loads(response.read())
+    except urllib.error.HTTPError as exc:
+        return exc.code, json.loads(exc.read())
+
+
+def events(app: UIApp, wanted: str, count: int, timeout_s: float = 10.0) -> list[dict[str, Any]]:
+    """The first `count` events named `wanted` on /events."""
+    found: list[dict[str, Any]] = []
+    deadline = time.monotonic() + timeout_s
+    with urllib.request.urlopen(app.url + "events", timeout=timeout_s) as stream:
+        name = None
+        for raw in stream:
+            line = raw.decode().rstrip("\n")
+            if line.startswith("event: "):
+                name = line[7:]
+            elif line.startswith("data: ") and name == wanted:
+                found.append(json.loads(line[6:]))
+                if len(found) == count:
+                    return found
+            assert time.monotonic() < deadline, f"only {len(found)} {wanted} events in {timeout_s} s"
+    return found
+
+
+def test_the_page_and_its_files_are_served(ui: UIApp) -> None:
+    assert ui.url.startswith("http://127.0.0.1:")
+    for path, needle in (("", b'id="canvas-left"'), ("app.js", b"EventSource"), ("style.css", b".stage")):
+        with urllib.request.urlopen(ui.url + path, timeout=5) as response:
+            assert needle in response.read()
+    with pytest.raises(urllib.error.HTTPError):
+        urllib.request.urlopen(ui.url + "secret.txt", timeout=5)
+
+
+def test_frames_reach_the_page_as_jpeg_latest_only(ui: UIApp, robot: zenoh.Session) -> None:
+    rgb = np.zeros((H, W, 3), np.uint8)
+    rgb[:, :, 0] = 200  # red
+    mono = np.full((H, W), 90, np.uint8)
+    for seq in range(40):  # faster than the 20 fps cap: most are dropped
+        robot.put(f"{NS}/camera/left/image", rgb.tobytes(), attachment=image_attachment(seq, seq / 30, rgb))
+        robot.put(f"{NS}/camera/right/image", mono.tobytes(), attachment=image_attachment(seq, seq / 30, mono))
+        time.sleep(0.005)
+    frames = {f["side"]: f for f in events(ui, "frame", 2)}
+    assert set(frames) == {"left", "right"}
+    assert frames["left"]["seq"] > 10, "the newest frame, not the first, is what the page gets"
+    left = cv2.imdecode(np.frombuffer(base64.b64decode(frames["left"]["jpeg"]), np.uint8), cv2.IMREAD_COLOR)
+    right = cv2.imdecode(np.frombuffer(base64.b64decode(frames["right"]["jpeg"]), np.uint8), cv2.IMREAD_UNCHANGED)
+    assert left.shape == (H, W, 3) and abs(int(left[..., 2].mean()) - 200) < 4  # BGR: red is channel 2
+    assert right.shape[:2] == (H, W) and abs(int(right.mean()) - 90) < 4
+
+
+def test_the_epipolar_matrix_is_sent_with_the_cameras(ui: UIApp) -> None:
+    cameras = events(ui, "cameras", 1)[0]
+    assert cameras["left"]["width"] == W and cameras["F_reason"] is None
+    assert np.asarray(cameras["F"]).shape == (3, 3)
+
+
+def test_a_good_target_goes_out_on_the_public_key(ui: UIApp, robot: zenoh.Session) -> None:
+    heard: queue.Queue[dict[str, Any]] = queue.Queue()
+    sub = robot.declare_subscriber(f"{NS}/target", lambda s: heard.put(json.loads(s.payload.to_bytes())))
+    try:
+        code, answer = post(ui, "target", {"left": [100.5, 80], "right": [90, 81], "angle_deg": 30,
+                                           "mode": "queue", "on_arrival": "close", "tolerance_px": 1.5})
+        assert code == 200 and answer["ok"], answer
+        message = heard.get(timeout=5)
+    finally:
+        sub.undeclare()
+    assert message == {"id": answer["id"], "left": [100.5, 80.0], "right": [90.0, 81.0], "angle_deg": 30.0,
+                       "mode": "queue", "on_arrival": "close", "tolerance_px": 1.5}
+
+
+@pytest.mark.parametrize("body,reason", [
+    ({"left": [400, 80], "right": [90, 81]}, "outside the 320x240 image"),
+    ({"left": [-3, 80], "right": [90, 81]}, "outside"),
+    ({"left": [100, 80]}, "right view"),
+    ({"right": [100, 80]}, "left view"),
+    ({"left": [100, 80], "right": [90, 81], "angle_deg": "abc"}, "angle_deg must be a number"),
+    ({"left": [100, 80], "right": [90, 81], "mode": "now"}, "mode must be one of"),
+    ({"left": [100, 80], "right": [90, 81], "tolerance_px": 0}, "tolerance_px must be in"),
+    (b'{"left": [100, 80], "right": [90, 81], "angle_deg": NaN}', "must be finite"),
+    (b"{not json", "malformed JSON"),
+])
+def test_bad_targets_are_refused_with_a_reason_and_never_sent(ui: UIApp, robot: zenoh.Session,
+                                                              body: Any, reason: str) -> None:
+    heard: list[bytes] = []
+    sub = robot.declare_subscriber(f"{NS}/target", lambda s: heard.append(s.payload.to_bytes()))
+    try:
+        code, answer = post(ui, "target", body)
+        time.sleep(0.2)
+    finally:
+        sub.undeclare()
+    assert code == 400 and not answer["ok"]
+    assert reason in answer["error"]
+    assert heard == []
+
+
+def test_other_actions_are_checked_too(ui: UIApp) -> None:
+    assert post(ui, "gripper", {"action": "wiggle"})[0] == 400
+    assert post(ui, "gripper", {"action": "close"})[0] == 200
+    assert post(ui, "launch", {})[1]["error"].startswith("unknown action")
+    assert post(ui, "stop", b"x" * 70000)[0] == 400
+    assert post(ui, "clear_queue", {})[1] == {"ok": True, "action": "clear_queue", "cleared": 0,
+                                              "server_ms": pytest.approx(0, abs=50)}
+
+
+def test_service_errors_are_relayed_to_the_page(ui: UIApp, robot: zenoh.Session) -> None:
+    robot.put(f"{NS}/errors", encode({"stamp": 1.0, "key": f"{NS}/target", "reason": "left pixel is outside"}))
+    rejected = events(ui, "rejected", 1)[0]
+    assert rejected["reason"] == "left pixel is outside" and rejected["source"] == "service"
+
+
+def test_the_queue_listing_follows_the_status(ui: UIApp, robot: zenoh.Session) -> None:
+    for target_id, mode in (("a", "replace"), ("b", "queue"), ("c", "queue")):
+        robot.put(f"{NS}/target", json.dumps({"id": target_id, "left": [10, 10], "right": [12, 10],
+                                              "mode": mode}).encode())
+    time.sleep(0.3)
+    robot.put(f"{NS}/status", encode({"stamp": 2.0, "state": "servoing", "target_id": "a", "queue": 2,
+                                       "error": [1.0, 2.0, 3.0, 4.0]}))
+    deadline = time.monotonic() + 5
+    while (ui.hub.get("targets") or {}).get("queue", []) == [] and time.monotonic() < deadline:
+        time.sleep(0.05)
+    listing = ui.hub.get("targets")
+    assert listing["active"]["id"] == "a"
+    assert [t["id"] for t in listing["queue"]] == ["b", "c"]
