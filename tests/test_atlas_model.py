@@ -18,6 +18,7 @@ import mujoco
 import numpy as np
 import pinocchio as pin
 import pytest
+from mujoco_frames import mujoco_pose
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
@@ -153,17 +154,6 @@ def build_oracle() -> pin.Model:
         placement = pin.SE3(pin.rpy.rpyToMatrix(*rpy), np.array(xyz))
         oracle.addFrame(pin.Frame(name, joint_of_link[parent], placement, pin.FrameType.OP_FRAME))
     return oracle
-
-
-def mujoco_pose(
-    model: mujoco.MjModel, data: mujoco.MjData, frame: str
-) -> tuple[np.ndarray, np.ndarray]:
-    """World position and rotation of a body or site."""
-    sid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, frame)
-    if sid >= 0:
-        return data.site_xpos[sid].copy(), data.site_xmat[sid].reshape(3, 3).copy()
-    bid = model.body(frame).id
-    return data.xpos[bid].copy(), data.xmat[bid].reshape(3, 3).copy()
 
 
 def pelvis_at_identity(model: mujoco.MjModel) -> np.ndarray:

@@ -15,6 +15,7 @@ import mujoco
 import numpy as np
 import pinocchio as pin
 import pytest
+from mujoco_frames import mujoco_pose
 
 PANDA_XML = Path(__file__).resolve().parents[1] / "qpservo" / "robots" / "panda.xml"
 HALF_PI = 1.570796326794897
@@ -121,17 +122,6 @@ def build_oracle() -> pin.Model:
         placement_in_joint[row.child] = pin.SE3.Identity()
         oracle.addFrame(pin.Frame(row.child, jid, pin.SE3.Identity(), pin.FrameType.BODY))
     return oracle
-
-
-def mujoco_pose(
-    model: mujoco.MjModel, data: mujoco.MjData, name: str
-) -> tuple[np.ndarray, np.ndarray]:
-    """World (= link0) position and rotation of a body or site."""
-    sid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, name)
-    if sid >= 0:
-        return data.site_xpos[sid].copy(), data.site_xmat[sid].reshape(3, 3).copy()
-    bid = model.body(name).id
-    return data.xpos[bid].copy(), data.xmat[bid].reshape(3, 3).copy()
 
 
 def set_mujoco(model: mujoco.MjModel, data: mujoco.MjData, q: np.ndarray) -> None:
