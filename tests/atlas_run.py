@@ -130,7 +130,7 @@ def run_atlas(scene: str = "atlas-walk", seed: int = 0, tolerance_px: float = 1.
                 conv = next((s for s in statuses if s["state"] == "converged"
                              and (s.get("frame_seq") or 0) > click_seq), None)
             conv_seq = int(conv["frame_seq"]) if conv else None
-            hold_frames = int(round(hold_s * 30))
+            hold_frames = round(hold_s * 30)
             if conv_seq is not None:
                 wait(lambda: max(truths) >= conv_seq + hold_frames + 1, "the hold", 60.0)
             with cond:
