@@ -59,9 +59,15 @@ SCENARIOS: dict[str, Scenario] = {
     },
     "panda-keyboard-box": Scenario(
         "panda-keyboard-box", "panda", "keyboard-box",
+        # Straight from the pick to the place drags the box through the table; a 0 -> 90 degree
+        # turn is ambiguous (a line's angle is modulo 180: the two cameras pick opposite turns);
+        # with a vertical finger line the hand reaches ~10 cm below the TCP. Hence: lift, carry
+        # at 45 degrees (the turn's direction), release 11 cm above the spot at 90 degrees.
         (
             Step("keyboard_box", angle_deg=0.0, on_arrival="close", label="pick"),
-            Step("place_spot", angle_deg=90.0, on_arrival="open", label="place"),
+            Step("keyboard_box", angle_deg=0.0, lift_m=0.15, label="lift"),
+            Step("place_spot", angle_deg=45.0, lift_m=0.13, label="carry"),
+            Step("place_spot", angle_deg=90.0, lift_m=0.11, on_arrival="open", label="place"),
         ),
         "Tables III and IV",
     ),

@@ -28,6 +28,13 @@ from qpservo.messages import decode_camera_info, decode_image
 CLICK_NOISE_PX = 0.7
 """Standard deviation of a person's click [px] (clipped to 1.5 px)."""
 
+SELF_RESUMING_HALTS = ("stale_images", "stale_joint_state", "feature_lost")
+"""Halts the service leaves by itself when fresh input returns (INTERFACE.md section 3)."""
+
+HALT_GIVE_UP_S = 1.0
+"""A self-resuming halt that lasts this long [s of sim time] ends the target (a
+transient one, e.g. a slow frame on a loaded machine in lockstep, does not)."""
+
 
 @dataclass
 class Snapshot:
@@ -68,8 +75,10 @@ class RunRecord:
 class _Latest:
     """Latest truth and stereo pair from the sim, kept by tiny Zenoh callbacks."""
 
-    def __init__(self, session: zenoh.Session, ns: str) -> None:
+    def __init__(self, session: zenoh.Session, ns: str,
+                 on_truth: Callable[[dict[str, Any]], None] | None = None) -> None:
         self.lock = threading.Lock()
+        self.on_truth = on_truth
         self.truth: dict[str, Any] | None = None
         self.images: dict[str, dict[int, tuple[bytes, bytes]]] = {"left": {}, "right": {}}
         self._subs = [session.declare_subscriber(f"{ns}/sim/truth", self._on_truth)]
@@ -77,8 +86,11 @@ class _Latest:
             self._subs.append(session.declare_subscriber(f"{ns}/camera/{side}/image", self._on_image(side)))
 
     def _on_truth(self, sample: zenoh.Sample) -> None:
+        truth = json.loads(sample.payload.to_bytes())
         with self.lock:
-            self.truth = json.loads(sample.payload.to_bytes())
+            self.truth = truth
+        if self.on_truth is not None:
+            self.on_truth(truth)
 
     def _on_image(self, side: str) -> Callable[[zenoh.Sample], None]:
         def callback(sample: zenoh.Sample) -> None:
@@ -145,8 +157,13 @@ def run_scenario(
     serve_args: Sequence[str] = (),
     log_dir: Path | None = None,
     progress: Callable[[dict[str, Any]], None] | None = None,
+    on_truth: Callable[[dict[str, Any]], None] | None = None,
 ) -> RunRecord:
-    """Run `scenario` end to end through real processes and return what happened."""
+    """Run `scenario` end to end through real processes and return what happened.
+
+    Clicks are made on the TRUE images (the scene's true cameras), whatever camera model
+    the sim publishes (`--calib-error-*` in `sim_args`). `on_truth` sees every `sim/truth`.
+    """
     rng = np.random.default_rng(seed)
     name = scenario.robot
     ns = f"qpservo/{name}"
@@ -155,7 +172,7 @@ def run_scenario(
         stack.start("sim", [*sim_cmd, "--lockstep"] if lockstep else sim_cmd)
         stack.start("serve", ["serve", "--robot", scenario.robot, *serve_args])
         client = ServoClient(name=name, connect=[stack.endpoint])
-        latest = _Latest(client.session, ns)
+        latest = _Latest(client.session, ns, on_truth)
         statuses: list[dict[str, Any]] = []
         client.subscribe(statuses.append)
         if progress is not None:
@@ -180,7 +197,8 @@ def _drive(scenario: Scenario, stack: Stack, client: ServoClient, latest: _Lates
            statuses: list[dict[str, Any]], rng: np.random.Generator, timeout_s: float, ns: str) -> RunRecord:
     _wait(stack, lambda: latest.truth is not None and latest.pair() is not None, 60.0, "the sim's first frame")
     _wait(stack, lambda: client.status is not None and client.status["state"] == "idle", 60.0, "the service")
-    cameras = query_cameras(client.session, ns, 10.0)
+    query_cameras(client.session, ns, 10.0)  # the service's model is up
+    cameras = true_cameras(scenario.scene)  # a person clicks on what the images show
     assert latest.truth is not None
     truth_start = latest.truth
     targets = []
@@ -198,7 +216,7 @@ def _drive(scenario: Scenario, stack: Stack, client: ServoClient, latest: _Lates
             _wait(stack, partial(_started, client, tid), max(deadline - time.monotonic(), 1.0),
                   f"target {tid} to start")
             record.start = latest.pair()
-            _wait(stack, partial(_done, client, tid), max(deadline - time.monotonic(), 1.0),
+            _wait(stack, partial(_done, client, tid, {}), max(deadline - time.monotonic(), 1.0),
                   f"target {tid} to be reached")
             record.end = latest.pair()
             status = client.status or {}
@@ -219,10 +237,31 @@ def _started(client: ServoClient, target_id: str) -> bool:
     return status.get("target_id") == target_id and status.get("state") != "idle"
 
 
-def _done(client: ServoClient, target_id: str) -> bool:
-    """The target was reached (converged or grasping after it), or the run halted on it."""
+def true_cameras(scene: str) -> tuple[PinholeCamera, PinholeCamera]:
+    """The scene's true (left, right) cameras (evaluation side: what the images show)."""
+    from qpservo_sim.world import World  # the sim's model, compiled only (no renderer)
+
+    world = World(scene)
+    try:
+        return world.camera_models()
+    finally:
+        world.close()
+
+
+def _done(client: ServoClient, target_id: str, halt: dict[str, float]) -> bool:
+    """The target was reached (converged or grasping after it), or the run halted on it:
+    for good, or for `HALT_GIVE_UP_S` with a self-resuming reason (`halt` keeps its start)."""
     status = client.status or {}
     state, current = status.get("state"), status.get("target_id")
     if current != target_id:
         return current is not None and state == "servoing"  # the queue moved on past it
-    return state in ("converged", "grasping") or (state == "halted" and status.get("reason") != "stale_images")
+    if state != "halted":
+        halt.clear()
+        return state in ("converged", "grasping")
+    if status.get("reason") not in SELF_RESUMING_HALTS:
+        return True
+    stamp = status.get("frame_stamp")
+    if stamp is None:
+        return False
+    since = halt.setdefault(str(status.get("reason")), stamp)
+    return bool(stamp - since >= HALT_GIVE_UP_S)

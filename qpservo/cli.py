@@ -27,6 +27,7 @@ SUBCOMMANDS: dict[str, str] = {
     "resume": "qpservo_clients.verbs:RESUME",
     "status": "qpservo_clients.verbs:STATUS",
     "demo": "qpservo_clients.demo",
+    "eval": "qpservo_clients.eval_cli",
     "bench": "qpservo.bench",
     "perception-snapshot": "qpservo.perception.snapshot_cli",
     "sim": "qpservo_sim.cli",

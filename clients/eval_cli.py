@@ -1,0 +1,83 @@
+"""`qpservo eval [--out DIR] [--trials N] [--seed S] [--quick]`: the paper's section IV (B-D)
+as trials through the real service, sim and Zenoh path, plus the calibration-error study.
+
+    DIR/results.json             every trial and study run (see clients/evaluation.py)
+    DIR/report.md                paper tables side by side with ours, figures, study, checks
+    DIR/trials/NAME-sSEED/       per-trial report folder (error-over-time PNG, start/end views)
+    DIR/calibration/...          per-run folders of the study; DIR/calibration_study.png
+
+`--quick` (CI size): one trial per scene, study levels 0 and 2 cm / 2 deg, one seed.
+Exit code 0 when every paper trial passes its thresholds.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+from qpservo_clients import calibration_study, eval_report
+from qpservo_clients.evaluation import PAPER_SCENARIOS, paper_trials
+from tqdm import tqdm
+
+HELP = "reproduce the paper's Panda experiments (Tables I-IV) and a calibration-error study, with a report"
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--out", type=Path, default=Path("reports/eval"), help="output folder (default reports/eval)")
+    parser.add_argument("--trials", type=int, default=3, metavar="N",
+                        help="click-noise seeds per paper scene and calibration seeds per error level (default 3)")
+    parser.add_argument("--seed", type=int, default=0, metavar="S", help="first seed (default 0)")
+    parser.add_argument("--quick", action="store_true",
+                        help="CI size: 1 trial per scene, calibration levels 0 and 2 cm/2 deg, 1 seed")
+    parser.add_argument("--no-calibration", action="store_true", help="skip the calibration-error study")
+    parser.add_argument("--scenarios", nargs="+", choices=PAPER_SCENARIOS, default=list(PAPER_SCENARIOS),
+                        metavar="NAME", help=f"paper scenes to run (default all: {', '.join(PAPER_SCENARIOS)})")
+
+
+def run(args: argparse.Namespace) -> int:
+    n = 1 if args.quick else args.trials
+    if n < 1:
+        print("qpservo eval: --trials must be >= 1", file=sys.stderr)
+        return 2
+    seeds = list(range(args.seed, args.seed + n))
+    levels = calibration_study.QUICK_LEVELS if args.quick else calibration_study.FULL_LEVELS
+    scenarios = tuple(args.scenarios)
+    n_study = 0 if args.no_calibration else len(levels) * len(seeds) * len(calibration_study.METHODS)
+    out: Path = args.out
+    out.mkdir(parents=True, exist_ok=True)
+    bar = tqdm(total=len(scenarios) * len(seeds) + n_study, unit="run", file=sys.stderr, mininterval=0.5,
+               bar_format="{l_bar}{bar:20}| {n_fmt}/{total_fmt} [{elapsed}<{remaining}] {postfix}")
+
+    def status(label: str, s: dict[str, Any]) -> None:
+        bar.set_description_str(label, refresh=False)
+        bar.set_postfix_str(f"{s.get('state')} |e| = {s.get('error_norm_px', 0.0):6.1f} px", refresh=False)
+        bar.update(0)
+
+    def done(_: dict[str, Any]) -> None:
+        bar.update(1)
+
+    started = time.monotonic()
+    trials = paper_trials(out, seeds, scenarios, on_status=status, on_done=done)
+    paper_s = time.monotonic() - started
+    study = [] if args.no_calibration else calibration_study.run_study(out, levels, seeds, on_status=status,
+                                                                       on_done=done)
+    bar.close()
+    if study:
+        calibration_study.plot(study, out / "calibration_study.png")
+    figures = {t["folder"]: sorted(str(p.relative_to(out)) for p in Path(t["folder"]).glob("*.png")) for t in trials}
+    settings = {"trials": n, "seeds": seeds, "quick": bool(args.quick), "calibration_levels_mm_deg": list(levels)}
+    timing = {"paper_trials_s": paper_s, "total_s": time.monotonic() - started}
+    (out / "results.json").write_text(json.dumps(
+        {"settings": settings, "timing": timing, "trials": trials, "calibration_study": study,
+         "calibration_summary": calibration_study.aggregate(study) if study else []}, indent=2))
+    report = eval_report.write(out, trials, study, {**settings, "wall time [s]": round(timing["total_s"])}, figures)
+    for t in trials:
+        print(f"{t['scenario']} s{t['seed']}: {'PASS' if t['passed'] else 'FAIL ' + '; '.join(t['failures'])}")
+    if study:
+        print("\n".join(calibration_study.markdown_table(calibration_study.aggregate(study))))
+    print(f"report: {report}  ({timing['total_s']:.0f} s)")
+    return 0 if all(t["passed"] for t in trials) else 1
