@@ -17,6 +17,7 @@ from qpservo.errors import InvalidConfigError
 
 CONTROL_MODES = ("qp", "pinv", "pbvs")
 COMMAND_OUTPUTS = ("velocity", "acceleration", "both")
+AFTER_CONVERGENCE = ("brake", "track")
 
 
 @dataclass(frozen=True)
@@ -49,6 +50,8 @@ class ControllerConfig:
         tolerance_px: each camera's point error counted as reached.
         tolerance_angle_deg: each camera's angle error counted as reached.
         settle_frames: consecutive frames within tolerance to declare convergence.
+        after_convergence: `brake` (stop and hold) or `track` (keep servoing the image
+            error while reporting converged: for targets or cameras that move).
         stall_window_s: no progress for this long means the target is unreachable.
         stall_min_improvement_px: progress smaller than this does not count.
         stall_min_improvement_frac: ... nor smaller than this fraction of the best error.
@@ -80,12 +83,17 @@ class ControllerConfig:
     tolerance_px: float = 2.0
     tolerance_angle_deg: float = 2.0
     settle_frames: int = 5
+    after_convergence: str = "brake"
     stall_window_s: float = 1.5
     stall_min_improvement_px: float = 0.3
     stall_min_improvement_frac: float = 0.02
     velocity_feedback_1_s: float = 0.0
 
     def __post_init__(self) -> None:
+        if self.after_convergence not in AFTER_CONVERGENCE:
+            raise InvalidConfigError(
+                f"after_convergence must be one of {AFTER_CONVERGENCE}, got {self.after_convergence!r}"
+            )
         if self.mode not in CONTROL_MODES:
             raise InvalidConfigError(f"mode must be one of {CONTROL_MODES}, got {self.mode!r}")
         _check_range(self, "alpha", 0.0, 1.0, low_open=True)

@@ -240,7 +240,8 @@ class Controller:
         if self.config.mode == "pbvs":
             return self._step_pbvs(v_prev, error)
         code = self._update_progress(error, target, with_angle)
-        if code is not StatusCode.SERVOING:
+        keep_tracking = code is StatusCode.CONVERGED and self.config.after_convergence == "track"
+        if code is not StatusCode.SERVOING and not keep_tracking:
             return self._brake(v_prev, code, error)
         if with_angle and not self._angle_defined_in_model():
             # the model's finger line points at a camera: servo the points this frame
@@ -249,7 +250,7 @@ class Controller:
         task.set_error(error)
         if self.config.mode == "pinv":
             return self._finish(self._pinv_velocity(task), v_prev, code, error, 0.0, ())
-        return self._solve_qp(task, v_prev, error)
+        return self._solve_qp(task, v_prev, error, code)
 
     def _angle_defined_in_model(self) -> bool:
         try:
@@ -334,14 +335,15 @@ class Controller:
         e = task.compute_error(self.robot.configuration)
         return np.asarray(-(task.gain / self.dt_s) * (np.linalg.pinv(J) @ e))
 
-    def _solve_qp(self, task: mink.Task, v_prev: np.ndarray, error: np.ndarray) -> tuple[Command, ControllerStatus]:
+    def _solve_qp(
+        self, task: mink.Task, v_prev: np.ndarray, error: np.ndarray, code: StatusCode = StatusCode.SERVOING
+    ) -> tuple[Command, ControllerStatus]:
         if self._posture_q is None:  # the posture the null space keeps: where this target started
             self._posture_q = self.robot.configuration.q.copy()
         self.posture_task.set_target(self._posture_q)
         tasks = [task, self.posture_task, self.damping_task]
         hard = list(self.hard_limits)
         constraints = [self.frozen_dofs] if self.frozen_dofs is not None else []
-        code = StatusCode.SERVOING
         t0 = time.perf_counter()
         dq = self._solve(tasks, [*hard, self.fov_limit, self.separation_limit], constraints)
         if dq is None:
