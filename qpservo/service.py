@@ -390,9 +390,12 @@ class ServoService:
             self.state, self.reason = State.GRASPING, None
             return self.controller.brake()
         if mission.active is None:
-            if self.controller.target is not None:
+            tracking = mission.reached is not None and self.config.controller.after_convergence == "track"
+            if self.controller.target is not None and not tracking:
                 self.controller.set_target(None)
-            command, _ = self.controller.step(observation)
+            command, status = self.controller.step(observation)
+            if tracking:  # still servoing the reached target's error: report it
+                self.last_status = status
             self.state = State.CONVERGED if mission.reached is not None else State.IDLE
             self.reason = None
             return command
