@@ -358,6 +358,8 @@ class ServoService:
     def _follow_target(self, images: tuple[Image, Image]) -> None:
         """With `track_target`, move the controller's target with the clicked image patch."""
         request = self.mission.active
+        if request is None and self.config.controller.after_convergence == "track":
+            request = self.mission.reached
         if not self.config.service.track_target or request is None or self.controller is None:
             return
         for side, image in zip(SIDES, images, strict=True):
