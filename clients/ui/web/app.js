@@ -16,6 +16,7 @@ const ui = {
   clickLatencyMs: [],   // pointerdown -> click drawn
   acks: [],             // {id, action, serverMs, serviceMs}
   notices: [],
+  overlay: { left: null, right: null },  // last drawn from the status: {target, gripper, arrow, frame_seq}
 };
 window.qpui = ui;
 
@@ -157,6 +158,7 @@ function drawView(side) {
   const target = active && status && active.id === status.target_id ? active : null;
   const cams = status ? perCamera(status.error) : null;
   const k = side === "left" ? 0 : 1;
+  ui.overlay[side] = null;
   if (target) {
     const t = target[side];
     if (target.angle_deg !== null && target.angle_deg !== undefined) angleLine(g, t, target.angle_deg, 34 * s, "rgba(63, 227, 107, 0.7)", 2 * s, true);
@@ -166,6 +168,7 @@ function drawView(side) {
       const p = [t[0] + e[0], t[1] + e[1]];
       if (e.length === 3 && target.angle_deg !== null && target.angle_deg !== undefined) angleLine(g, p, target.angle_deg + e[2], 30 * s, "#c77dff", 2.5 * s, false);
       const norm = Math.hypot(e[0], e[1]);
+      ui.overlay[side] = { target: t, gripper: p, arrow: norm > 14 * s, frame_seq: status.frame_seq };
       if (norm > 14 * s) {  // stop short of the target so the head shows beside its cross
         const f = 1 - 10 * s / norm;
         arrow(g, p, [p[0] + (t[0] - p[0]) * f, p[1] + (t[1] - p[1]) * f], "#ff4d4d", 3 * s);
@@ -174,6 +177,15 @@ function drawView(side) {
       text(g, `e = ${fmt(norm)} px`, p[0] + 16 * s, p[1] - 14 * s, "#ffd0d0", 14 * s);
     }
   }
+
+  // Queued targets: numbered grey rings, in the order they will run.
+  st.targets.queue.forEach((q, i) => {
+    const p = q[side];
+    g.lineWidth = 1.5 * s; g.strokeStyle = "rgba(220, 226, 235, 0.85)";
+    g.beginPath(); g.arc(p[0], p[1], 7 * s, 0, 2 * Math.PI); g.stroke();
+    if (q.angle_deg !== null && q.angle_deg !== undefined) angleLine(g, p, q.angle_deg, 16 * s, "rgba(220, 226, 235, 0.85)", 1.5 * s, false);
+    text(g, String(i + 1), p[0] - 20 * s, p[1] + 5 * s, "#e6e9ee", 12 * s);
+  });
 
   // This page's pending click, with its approach angle.
   const c = st.clicks[side];
