@@ -152,7 +152,10 @@ def plot(rows: list[dict[str, Any]], path: Path) -> None:
             ys = np.array([r[key] if key != "px" else (max(r["final_error_px"]) if r["final_error_px"] else np.nan)
                            for r in mine])
             jitter = {"qp": -0.08, "pinv": 0.0, "pbvs": 0.08}[mode]
-            ax.scatter(xs + jitter, ys, color=color, marker=marker, alpha=0.6, s=22)
+            reached = np.array([bool(r["reached"]) for r in mine])
+            ax.scatter(xs[reached] + jitter, ys[reached], color=color, marker=marker, alpha=0.6, s=22)
+            ax.scatter(xs[~reached] + jitter, ys[~reached], facecolors="none", edgecolors=color, marker=marker,
+                       s=40, lw=1.2)
             means = [np.nanmean(ys[xs == i]) for i in range(len(levels)) if (xs == i).any()]
             ax.plot([i + jitter for i in range(len(levels)) if (xs == i).any()], means, color=color,
                     marker=marker, label=name, lw=1.6)
@@ -167,8 +170,11 @@ def plot(rows: list[dict[str, Any]], path: Path) -> None:
     axes[0].set_yscale("symlog", linthresh=5.0)
     axes[1].set_ylabel("final image error, worse camera [px]")
     axes[1].set_yscale("symlog", linthresh=2.0)
+    for ax in axes:
+        ax.set_ylim(bottom=0.0)
     axes[0].legend(fontsize=8)
-    fig.suptitle("Calibration-error study: reaching a point 10 cm above the ball (lines: means, dots: seeds)")
+    fig.suptitle("Calibration-error study: reach a point 10 cm above the ball "
+                 "(lines: means; filled: converged, hollow: halted)")
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
