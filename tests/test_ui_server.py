@@ -5,11 +5,11 @@ from __future__ import annotations
 
 import base64
 import json
-import queue
 import time
 import urllib.error
 import urllib.request
 from collections.abc import Iterator
+from dataclasses import dataclass, field
 from typing import Any
 
 import cv2
@@ -35,6 +35,14 @@ def info(side: str) -> dict[str, Any]:
     return cam.to_info()
 
 
+@dataclass
+class Robot:
+    """The stand-in robot's session and every `{ns}/target` message it heard."""
+
+    session: zenoh.Session
+    heard: list[bytes] = field(default_factory=list)
+
+
 @pytest.fixture(scope="module")
 def endpoint() -> Iterator[str]:
     """One real router for the module (a `qpservo router` process)."""
@@ -43,7 +51,7 @@ def endpoint() -> Iterator[str]:
 
 
 @pytest.fixture(scope="module")
-def robot(endpoint: str) -> Iterator[zenoh.Session]:
+def robot(endpoint: str) -> Iterator[Robot]:
     """A stand-in robot: answers the camera-info queries, as a sim does, and publishes what tests ask."""
     zenoh_session = zenoh.open(make_config("client", connect=[endpoint]))
     queryables = [
@@ -52,14 +60,18 @@ def robot(endpoint: str) -> Iterator[zenoh.Session]:
             lambda q, side=side: q.reply(f"{NS}/camera/{side}/info", encode(info(side))))
         for side in ("left", "right")
     ]
-    yield zenoh_session
+    robot = Robot(zenoh_session)
+    sub = zenoh_session.declare_subscriber(f"{NS}/target", lambda s: robot.heard.append(s.payload.to_bytes()))
+    time.sleep(0.5)  # let the router learn the subscription before anything is published
+    yield robot
+    sub.undeclare()
     for q in queryables:
         q.undeclare()
     zenoh_session.close()
 
 
 @pytest.fixture(scope="module")
-def ui(endpoint: str, robot: zenoh.Session) -> Iterator[UIApp]:
+def ui(endpoint: str, robot: Robot) -> Iterator[UIApp]:
     session = zenoh.open(make_config("client", connect=[endpoint]))
     app = UIApp(session, NAME, port=0, fps=20)
     deadline = time.monotonic() + 10
@@ -109,13 +121,13 @@ def test_the_page_and_its_files_are_served(ui: UIApp) -> None:
         urllib.request.urlopen(ui.url + "secret.txt", timeout=5)
 
 
-def test_frames_reach_the_page_as_jpeg_latest_only(ui: UIApp, robot: zenoh.Session) -> None:
+def test_frames_reach_the_page_as_jpeg_latest_only(ui: UIApp, robot: Robot) -> None:
     rgb = np.zeros((H, W, 3), np.uint8)
     rgb[:, :, 0] = 200  # red
     mono = np.full((H, W), 90, np.uint8)
     for seq in range(40):  # faster than the 20 fps cap: most are dropped
-        robot.put(f"{NS}/camera/left/image", rgb.tobytes(), attachment=image_attachment(seq, seq / 30, rgb))
-        robot.put(f"{NS}/camera/right/image", mono.tobytes(), attachment=image_attachment(seq, seq / 30, mono))
+        robot.session.put(f"{NS}/camera/left/image", rgb.tobytes(), attachment=image_attachment(seq, seq / 30, rgb))
+        robot.session.put(f"{NS}/camera/right/image", mono.tobytes(), attachment=image_attachment(seq, seq / 30, mono))
         time.sleep(0.005)
     frames = {f["side"]: f for f in events(ui, "frame", 2)}
     assert set(frames) == {"left", "right"}
@@ -132,16 +144,22 @@ def test_the_epipolar_matrix_is_sent_with_the_cameras(ui: UIApp) -> None:
     assert np.asarray(cameras["F"]).shape == (3, 3)
 
 
-def test_a_good_target_goes_out_on_the_public_key(ui: UIApp, robot: zenoh.Session) -> None:
-    heard: queue.Queue[dict[str, Any]] = queue.Queue()
-    sub = robot.declare_subscriber(f"{NS}/target", lambda s: heard.put(json.loads(s.payload.to_bytes())))
-    try:
-        code, answer = post(ui, "target", {"left": [100.5, 80], "right": [90, 81], "angle_deg": 30,
-                                           "mode": "queue", "on_arrival": "close", "tolerance_px": 1.5})
-        assert code == 200 and answer["ok"], answer
-        message = heard.get(timeout=5)
-    finally:
-        sub.undeclare()
+def heard_after(robot: Robot, count: int, timeout_s: float = 5.0) -> list[dict[str, Any]]:
+    """The `{ns}/target` messages after the first `count` (waits for one, up to `timeout_s`)."""
+    deadline = time.monotonic() + timeout_s
+    while len(robot.heard) <= count and time.monotonic() < deadline:
+        time.sleep(0.02)
+    return [json.loads(m) for m in robot.heard[count:]]
+
+
+def test_a_good_target_goes_out_on_the_public_key(ui: UIApp, robot: Robot) -> None:
+    before = len(robot.heard)
+    code, answer = post(ui, "target", {"left": [100.5, 80], "right": [90, 81], "angle_deg": 30,
+                                       "mode": "queue", "on_arrival": "close", "tolerance_px": 1.5})
+    assert code == 200 and answer["ok"], answer
+    messages = heard_after(robot, before)
+    assert len(messages) == 1
+    message = messages[0]
     assert message == {"id": answer["id"], "left": [100.5, 80.0], "right": [90.0, 81.0], "angle_deg": 30.0,
                        "mode": "queue", "on_arrival": "close", "tolerance_px": 1.5}
 
@@ -157,18 +175,13 @@ def test_a_good_target_goes_out_on_the_public_key(ui: UIApp, robot: zenoh.Sessio
     (b'{"left": [100, 80], "right": [90, 81], "angle_deg": NaN}', "must be finite"),
     (b"{not json", "malformed JSON"),
 ])
-def test_bad_targets_are_refused_with_a_reason_and_never_sent(ui: UIApp, robot: zenoh.Session,
+def test_bad_targets_are_refused_with_a_reason_and_never_sent(ui: UIApp, robot: Robot,
                                                               body: Any, reason: str) -> None:
-    heard: list[bytes] = []
-    sub = robot.declare_subscriber(f"{NS}/target", lambda s: heard.append(s.payload.to_bytes()))
-    try:
-        code, answer = post(ui, "target", body)
-        time.sleep(0.2)
-    finally:
-        sub.undeclare()
+    before = len(robot.heard)
+    code, answer = post(ui, "target", body)
     assert code == 400 and not answer["ok"]
     assert reason in answer["error"]
-    assert heard == []
+    assert heard_after(robot, before, timeout_s=0.3) == []
 
 
 def test_other_actions_are_checked_too(ui: UIApp) -> None:
@@ -180,18 +193,18 @@ def test_other_actions_are_checked_too(ui: UIApp) -> None:
                                               "server_ms": pytest.approx(0, abs=50)}
 
 
-def test_service_errors_are_relayed_to_the_page(ui: UIApp, robot: zenoh.Session) -> None:
-    robot.put(f"{NS}/errors", encode({"stamp": 1.0, "key": f"{NS}/target", "reason": "left pixel is outside"}))
+def test_service_errors_are_relayed_to_the_page(ui: UIApp, robot: Robot) -> None:
+    robot.session.put(f"{NS}/errors", encode({"stamp": 1.0, "key": f"{NS}/target", "reason": "left pixel is outside"}))
     rejected = events(ui, "rejected", 1)[0]
     assert rejected["reason"] == "left pixel is outside" and rejected["source"] == "service"
 
 
-def test_the_queue_listing_follows_the_status(ui: UIApp, robot: zenoh.Session) -> None:
+def test_the_queue_listing_follows_the_status(ui: UIApp, robot: Robot) -> None:
     for target_id, mode in (("a", "replace"), ("b", "queue"), ("c", "queue")):
-        robot.put(f"{NS}/target", json.dumps({"id": target_id, "left": [10, 10], "right": [12, 10],
+        robot.session.put(f"{NS}/target", json.dumps({"id": target_id, "left": [10, 10], "right": [12, 10],
                                               "mode": mode}).encode())
     time.sleep(0.3)
-    robot.put(f"{NS}/status", encode({"stamp": 2.0, "state": "servoing", "target_id": "a", "queue": 2,
+    robot.session.put(f"{NS}/status", encode({"stamp": 2.0, "state": "servoing", "target_id": "a", "queue": 2,
                                        "error": [1.0, 2.0, 3.0, 4.0]}))
     deadline = time.monotonic() + 5
     while (ui.hub.get("targets") or {}).get("queue", []) == [] and time.monotonic() < deadline:
