@@ -49,7 +49,9 @@ class DetectorParams:
         uncut_elongation: rounder blobs use the centroid, less round ones the outer arc.
         visible_fraction_ramp: blob area / area of its outer-arc circle (rgb8).
         dark_fraction_ramp: fraction of the blob's surround that is dark (black finger).
-        radius_ratio_ramp: r_small / r_large of the pair (both at about the same depth).
+        radius_ratio_ramp: r_small / r_large of the pair (both at about the same depth), rgb8:
+            loose, as a marker partly hidden by its own finger (gripper yawed) looks
+            smaller and yellowness already vouches for it.
         radius_ratio_ramp_mono: the same for mono8, where a marker cut by its finger is
             measured by its (smaller) visible blob. Atlas (`atlas.toml [perception]`)
             loosens both mono8 ramps: its fingertips, 0.13 m apart at 0.5-0.8 m from the
@@ -71,7 +73,7 @@ class DetectorParams:
     uncut_elongation: float = 0.85
     visible_fraction_ramp: tuple[float, float] = (0.45, 0.60)
     dark_fraction_ramp: tuple[float, float] = (0.02, 0.08)
-    radius_ratio_ramp: tuple[float, float] = (0.80, 0.90)
+    radius_ratio_ramp: tuple[float, float] = (0.60, 0.75)
     radius_ratio_ramp_mono: tuple[float, float] = (0.80, 0.90)
     separation_range_r: tuple[float, float] = (2.5, 16.0)
     min_confidence: float = 0.5
@@ -141,8 +143,11 @@ def _ramp(x: float, lo_hi: tuple[float, float]) -> float:
 
 
 def _blob_score(b: MarkerBlob, color: bool, p: DetectorParams) -> float:
-    elongation_ramp = p.elongation_ramp_rgb if color else p.elongation_ramp_mono
-    return min(_ramp(b.elongation, elongation_ramp), _ramp(b.dark_fraction, p.dark_fraction_ramp))
+    """Roundness, and in mono8 a dark surround (the black finger). In rgb8 the yellowness
+    already sets a marker apart, so it may stand in front of anything (the white links)."""
+    if color:
+        return _ramp(b.elongation, p.elongation_ramp_rgb)
+    return min(_ramp(b.elongation, p.elongation_ramp_mono), _ramp(b.dark_fraction, p.dark_fraction_ramp))
 
 
 def _marker_centre(
