@@ -1,8 +1,9 @@
-"""Test helper: rendered Panda frames from the sim's World with per-marker ground truth.
+"""Test helper: rendered frames from the sim's World with per-marker ground truth.
 
 Truth per camera: the projections of the fingertip sites (World.truth) and each
 marker's visible fraction = visible pixels of its sphere geom (segmentation render)
-/ (pi r^2), r = f R / Z its projected radius.
+/ (pi r^2), r = f R / Z its projected radius (R from the model, Z in the camera's
+current world pose, so cameras riding on a moving robot work too).
 """
 
 from __future__ import annotations
@@ -17,7 +18,6 @@ import mujoco
 import numpy as np
 from qpservo_sim.world import STEREO, World
 
-MARKER_RADIUS_M = 0.009
 NOMINAL_Q = np.array([0.0, -0.3, 0.0, -2.2, 0.0, 1.9, 0.785])
 SPREAD_Q = np.array([0.45, 0.3, 0.45, 0.3, 0.45, 0.3, 0.5])
 """Uniform sampling half-widths [rad] around the nominal reaching pose."""
@@ -31,10 +31,10 @@ class Frame:
 
 
 class FrameSource:
-    """Random arm configurations of one scene, rendered with truth."""
+    """Random arm configurations of one scene, rendered with truth (`seed`: the World's)."""
 
-    def __init__(self, scene: str = "ball-1") -> None:
-        self.world = World(scene)
+    def __init__(self, scene: str = "ball-1", seed: int = 0) -> None:
+        self.world = World(scene, seed)
         m = self.world.model
         self.sites = tuple(self.world.scene.robot.fingertip_sites)
         self.cameras = self.world.camera_models()
@@ -57,18 +57,20 @@ class FrameSource:
             self.seg.update_scene(self.world.data, camera=c)
             seg = self.seg.render()
             is_geom = seg[:, :, 1] == int(mujoco.mjtObj.mjOBJ_GEOM)
-            T_cam_world = np.linalg.inv(cam.T_parent_cam)
+            T_cam_world = np.linalg.inv(self.world.T_world_cam(c))
             for si, (site, g) in enumerate(zip(self.sites, self.marker_geoms, strict=True)):
                 p = T_cam_world[:3, :3] @ self.world.site_world(site) + T_cam_world[:3, 3]
-                r_px = cam.fy * MARKER_RADIUS_M / p[2]
+                r_px = cam.fy * float(self.world.model.geom_size[g][0]) / p[2]
                 vis[ci, si] = np.count_nonzero(is_geom & (seg[:, :, 0] == g)) / (np.pi * r_px**2)
         left, right = self.world.render_stereo()
         return Frame((left.copy(), right.copy()), tips, vis)
 
-    def random_frames(self, n: int, seed: int) -> Iterator[Frame]:
+    def random_frames(self, n: int, seed: int, nominal_q: np.ndarray = NOMINAL_Q,
+                      spread_q: np.ndarray = SPREAD_Q) -> Iterator[Frame]:
+        """`n` frames, arm joints uniform in `nominal_q +/- spread_q` [rad]."""
         rng = np.random.default_rng(seed)
         for _ in range(n):
-            self.world.set_arm_q(NOMINAL_Q + rng.uniform(-1.0, 1.0, 7) * SPREAD_Q)
+            self.world.set_arm_q(nominal_q + rng.uniform(-1.0, 1.0, len(nominal_q)) * spread_q)
             yield self.capture()
 
     def _object_qpos_adr(self) -> int:
@@ -80,7 +82,7 @@ class FrameSource:
         `distance_m` before it; `clear_occluder` puts it back."""
         adr = self._object_qpos_adr()
         self._object_home = self.world.data.qpos[adr : adr + 3].copy()
-        eye = self.cameras[camera].T_parent_cam[:3, 3]
+        eye = self.world.T_world_cam(STEREO[camera])[:3, 3]
         p = self.world.site_world(self.sites[site])
         ray = (p - eye) / np.linalg.norm(p - eye)
         self.world.data.qpos[adr : adr + 3] = p - distance_m * ray

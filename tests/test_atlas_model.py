@@ -278,7 +278,7 @@ def test_tcp_is_the_marker_midpoint_on_the_right_hand(
         b = mujoco_pose(model, data, site_b)[0]
         tcp = mujoco_pose(model, data, spec_toml["tcp_site"])[0]
         np.testing.assert_allclose(tcp, (a + b) / 2, atol=1e-9)
-        assert 0.09 < np.linalg.norm(a - b) < 0.14  # wide open for a 7 cm ball
+        assert 0.09 < np.linalg.norm(a - b) < 0.19  # wide open for a 7 cm ball, markers outside
     hand = model.body("r_hand").id
     for site in (site_a, site_b, spec_toml["tcp_site"]):
         body = model.site_bodyid[model.site(site).id]

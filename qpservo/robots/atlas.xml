@@ -22,13 +22,14 @@
   0.12 m out along r_hand -y (the approach axis, palm +z), thumb `r_finger_a` opposing fingers
   `r_finger_b` and `r_finger_c`, one hinge each (0 = open, 1.2 rad = closed), coupled by
   equality constraints and driven by one actuator `r_gripper` on the tendon `r_grip` (rad, the
-  mean finger angle). Dark fingers; bright yellow emissive marker spheres on the tips of A and B
-  (like the paper's taped fingertips), with sites at their centres:
+  mean finger angle). Dark fingers; bright yellow emissive marker spheres (like the paper's
+  taped fingertips) beside the knuckles of thumb A and finger C, clear of all finger and palm
+  geometry on the hand's outer side, with sites at their centres:
     fingertip_a   thumb marker centre
-    fingertip_b   finger B marker centre
+    fingertip_c   finger C marker centre
     tcp           midpoint of the two markers with the gripper open (the grasp centre; a 7 cm
                   ball centred there is enclosed by all three fingers); the line from
-                  fingertip_a to fingertip_b is the gripper's in-image orientation.
+                  fingertip_a to fingertip_c is the gripper's in-image orientation.
 
   Head: MultiSense SL stereo pair, cameras `multisense_left` / `multisense_right` on the head
   link at y = +/-0.035 (0.07 m baseline), z = -0.002, looking along head +x. Sites
@@ -273,20 +274,29 @@
                                = r_hand -y (approach), palm +y = r_hand +z. Thumb A on palm +y, fingers B (x = +0.025)
                                and C (x = -0.025) on palm -y, each a hinge about palm x at the palm face, q = 0 open
                                (splayed 0.2 rad outward), q > 0 closes. A finger is a proximal segment to the
-                               knuckle, where the marker sits, and a distal hook bent 0.6 rad inward that wraps
-                               past the equator of a 7 cm ball centred at the tcp (contact at q ~ 0.3 rad). -->
+                               knuckle and a distal hook bent 0.6 rad inward that wraps past the equator of a
+                               7 cm ball centred at the tcp (contact at q ~ 0.3 rad).
+                               Markers: beside the knuckle on the hand's outer side, at the knuckle's height along
+                               palm z (finger-frame offset (dx, d, d tan 0.2) from the knuckle, d outward): thumb A
+                               dx = +0.02, d = 0.02; finger C (the finger on the head cameras' side of the hand
+                               when reaching) dx = -0.01, d = 0.03, i.e. >= 0.028 m off the finger axes (capsule
+                               0.007 + sphere 0.012 + a gap). Measured over random reaching poses after the walk:
+                               C's marker is > 95 % visible in every in-view view, A's in 93 %; on finger B or on
+                               the knuckles, finger C and the palm cut them in most views (mono8 centroid bias up
+                               to ~2 px). The tcp is their midpoint (palm x -0.0075, y -0.0051: the 7 cm ball
+                               grasp holds with the ball centred there). -->
                           <body name="r_palm" pos="0 -0.12 0" euler="1.570796327 0 0" gravcomp="1">
                             <inertial pos="0 0 0.03" mass="0.9" diaginertia="0.0015 0.0009 0.0015"/>
                             <geom class="hand" type="box" size="0.045 0.065 0.03" pos="0 0 0.03"/>
-                            <site name="tcp" pos="0.0125 0 0.1286046604" size="0.004" rgba="1 0 0 1" group="4"/>
+                            <site name="tcp" pos="-0.0075 -0.0051016942 0.1286046604" size="0.004" rgba="1 0 0 1" group="4"/>
                             <body name="r_finger_a" pos="0 0.05 0.06" euler="-0.2 0 0" gravcomp="1">
                               <inertial pos="0 0 0.045" mass="0.08" diaginertia="6e-05 6e-05 4e-06"/>
                               <joint name="r_finger_a_joint" class="finger" axis="1 0 0"/>
                               <geom class="finger" type="cylinder" size="0.011 0.011" euler="0 1.570796327 0"/>
                               <geom class="finger" fromto="0 0 0 0 0 0.07"/>
                               <geom class="finger" fromto="0 0 0.07 0 -0.01976248657 0.09888674652"/>
-                              <geom class="marker" pos="0 0 0.07"/>
-                              <site name="fingertip_a" pos="0 0 0.07" size="0.002" group="4"/>
+                              <geom class="marker" pos="0.02 0.02 0.0740542007"/>
+                              <site name="fingertip_a" pos="0.02 0.02 0.0740542007" size="0.002" group="4"/>
                             </body>
                             <body name="r_finger_b" pos="0.025 -0.05 0.06" euler="0.2 0 0" gravcomp="1">
                               <inertial pos="0 0 0.045" mass="0.08" diaginertia="6e-05 6e-05 4e-06"/>
@@ -294,8 +304,6 @@
                               <geom class="finger" type="cylinder" size="0.011 0.011" euler="0 1.570796327 0"/>
                               <geom class="finger" fromto="0 0 0 0 0 0.07"/>
                               <geom class="finger" fromto="0 0 0.07 0 0.01976248657 0.09888674652"/>
-                              <geom class="marker" pos="0 0 0.07"/>
-                              <site name="fingertip_b" pos="0 0 0.07" size="0.002" group="4"/>
                             </body>
                             <body name="r_finger_c" pos="-0.025 -0.05 0.06" euler="0.2 0 0" gravcomp="1">
                               <inertial pos="0 0 0.045" mass="0.08" diaginertia="6e-05 6e-05 4e-06"/>
@@ -303,6 +311,8 @@
                               <geom class="finger" type="cylinder" size="0.011 0.011" euler="0 1.570796327 0"/>
                               <geom class="finger" fromto="0 0 0 0 0 0.07"/>
                               <geom class="finger" fromto="0 0 0.07 0 0.01976248657 0.09888674652"/>
+                              <geom class="marker" pos="-0.01 -0.03 0.0760813011"/>
+                              <site name="fingertip_c" pos="-0.01 -0.03 0.0760813011" size="0.002" group="4"/>
                             </body>
                           </body>
                         </body>
