@@ -36,6 +36,8 @@ from qpservo.errors import InvalidInputError
 from qpservo.transport import namespace
 
 JSON = zenoh.Encoding.APPLICATION_JSON
+MAX_LAG_S = 0.25
+"""Real time: a sim this far behind the wall clock stops trying to catch up."""
 
 
 @dataclass(frozen=True)
@@ -120,6 +122,7 @@ class SimNode:
     """
 
     def __init__(self, session: zenoh.Session, world: World, config: NodeConfig) -> None:
+        self.session = session  # held: entities die with a collected session
         self.world = world
         self.config = config
         self.ns = namespace(config.name)
@@ -197,19 +200,25 @@ class SimNode:
 
     # -- the loop ------------------------------------------------------------------------
     def run(self, stop: threading.Event, max_frames: int | None = None) -> None:
-        """Publish and step frames until `stop` is set (or `max_frames` were published)."""
-        period_s = 1.0 / self.config.rate_hz
+        """Publish and step frames until `stop` is set (or `max_frames` were published).
+
+        Frame `f` lasts `round((f + 1) S) - round(f S)` physics steps, `S = 1 / (rate dt)`,
+        so frames average exactly `1 / rate_hz` (16 or 17 steps of 2 ms at 30 Hz).
+        """
+        steps_per_frame = 1.0 / (self.config.rate_hz * self.world.timestep_s)
         self._frame_wall_s = time.monotonic()
         published = 0
         while not stop.is_set() and (max_frames is None or published < max_frames):
             self._serve_resets()
             self._publish_info()
             self._publish_frame()
+            steps = max(1, round((published + 1) * steps_per_frame)
+                        - round(published * steps_per_frame))
             published += 1
             if self.config.lockstep:
-                self._advance_lockstep(period_s, stop)
+                self._advance_lockstep(steps, stop)
             else:
-                self._advance_realtime(period_s, stop)
+                self._advance_realtime(steps, stop)
             self.seq += 1
 
     def _publish_frame(self) -> None:
@@ -262,7 +271,7 @@ class SimNode:
                                           duration_s=1.0 / self.config.rate_hz)
         self._applied = motion
 
-    def _advance_lockstep(self, period_s: float, stop: threading.Event) -> None:
+    def _advance_lockstep(self, steps: int, stop: threading.Event) -> None:
         deadline = time.monotonic() + self.config.lockstep_wait_s
         while not stop.is_set():
             motion = self._inbox.motion()
@@ -277,11 +286,10 @@ class SimNode:
         else:
             return
         self._apply(motion)
-        self.world.step_frame(period_s)
+        self.world.step_frame(steps * self.world.timestep_s)
 
-    def _advance_realtime(self, period_s: float, stop: threading.Event) -> None:
+    def _advance_realtime(self, steps: int, stop: threading.Event) -> None:
         dt_s = self.world.timestep_s
-        steps = max(1, round(period_s / dt_s))
         chunk = max(1, round(self.config.chunk_s / dt_s))
         done = 0
         while done < steps and not stop.is_set():
@@ -297,7 +305,7 @@ class SimNode:
             if delay_s > 0.0:
                 stop.wait(delay_s)
         self._frame_wall_s += steps * dt_s
-        if time.monotonic() - self._frame_wall_s > period_s:  # too slow: do not catch up
+        if time.monotonic() - self._frame_wall_s > MAX_LAG_S:  # too slow: do not catch up
             self._frame_wall_s = time.monotonic()
 
     def close(self) -> None:

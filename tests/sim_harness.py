@@ -88,7 +88,8 @@ class SimClient:
             image = np.frombuffer(sample.payload.to_bytes(), np.uint8)
             with self._cond:
                 frame = self._frame(att["seq"])
-                frame.images[side] = image.reshape(att["height"], att["width"], 3)
+                channels = 1 if att["encoding"] == "mono8" else 3
+                frame.images[side] = image.reshape(att["height"], att["width"], channels)
                 frame.attachments[side] = att
                 self._cond.notify_all()
         return callback

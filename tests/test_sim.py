@@ -19,13 +19,14 @@ import numpy as np
 import pytest
 import zenoh
 from qpservo_sim.commands import MAX_COMMAND_BYTES
-from qpservo_sim.scene import list_scenes
+from qpservo_sim.scene import list_scenes, load_scene
 from qpservo_sim.world import STEREO
 from sim_harness import NS, SimClient, running_sim
 
 from qpservo.camera import PinholeCamera
 
 ARM = [f"joint{i}" for i in range(1, 8)]
+PANDA_SCENES = [s for s in list_scenes() if load_scene(s).robot.name == "panda"]
 
 
 @pytest.fixture
@@ -71,7 +72,7 @@ def check_fingertip_marker(image: np.ndarray, uv: np.ndarray, outward: float,
     assert abs(v.mean() - uv[1]) <= 1.0, (v.mean(), uv)
 
 
-@pytest.mark.parametrize("scene", list_scenes())
+@pytest.mark.parametrize("scene", PANDA_SCENES)
 def test_scene_loads_and_camera_info_matches_rendering(
     router_endpoint: str, client: SimClient, scene: str
 ) -> None:
