@@ -1,10 +1,12 @@
 """`qpservo eval [--out DIR] [--trials N] [--seed S] [--quick]`: the paper's section IV (B-D)
-as trials through the real service, sim and Zenoh path, plus the calibration-error study.
+as trials through the real service, sim and Zenoh path, plus the calibration-error study,
+plus Atlas walk-then-reach (IV-E, Table V: `atlas-walk` per seed and 20 random starts).
 
     DIR/results.json             every trial and study run (see clients/evaluation.py)
     DIR/report.md                paper tables side by side with ours, figures, study, checks
     DIR/trials/NAME-sSEED/       per-trial report folder (error-over-time PNG, start/end views)
     DIR/calibration/...          per-run folders of the study; DIR/calibration_study.png
+    DIR/atlas.json, DIR/atlas/   Atlas trials (qpservo_clients.atlas_eval), report section appended
 
 `--quick` (CI size): one trial per scene, study levels 0 and 2 cm / 2 deg, one seed.
 Exit code 0 when every paper trial passes its thresholds.
@@ -19,7 +21,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-from qpservo_clients import calibration_study, eval_report
+from qpservo_clients import atlas_eval, calibration_study, eval_report
 from qpservo_clients.evaluation import PAPER_SCENARIOS, paper_trials
 from tqdm import tqdm
 
@@ -36,6 +38,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--no-calibration", action="store_true", help="skip the calibration-error study")
     parser.add_argument("--scenarios", nargs="+", choices=PAPER_SCENARIOS, default=list(PAPER_SCENARIOS),
                         metavar="NAME", help=f"paper scenes to run (default all: {', '.join(PAPER_SCENARIOS)})")
+    parser.add_argument("--atlas-starts", type=int, default=20, metavar="N",
+                        help="Atlas (Table V) random starting arm configurations and walk ends (default 20, "
+                             "--quick: 2; 0 skips the random starts; the atlas-walk trials run --trials times)")
+    parser.add_argument("--no-atlas", action="store_true", help="skip the Atlas walk-then-reach trials")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -75,9 +81,35 @@ def run(args: argparse.Namespace) -> int:
         {"settings": settings, "timing": timing, "trials": trials, "calibration_study": study,
          "calibration_summary": calibration_study.aggregate(study) if study else []}, indent=2))
     report = eval_report.write(out, trials, study, {**settings, "wall time [s]": round(timing["total_s"])}, figures)
+    atlas_ok = True
+    if not args.no_atlas:
+        atlas_ok = _atlas(out, seeds, 2 if args.quick else args.atlas_starts, report)
     for t in trials:
         print(f"{t['scenario']} s{t['seed']}: {'PASS' if t['passed'] else 'FAIL ' + '; '.join(t['failures'])}")
     if study:
         print("\n".join(calibration_study.markdown_table(calibration_study.aggregate(study))))
     print(f"report: {report}  ({timing['total_s']:.0f} s)")
-    return 0 if all(t["passed"] for t in trials) else 1
+    return 0 if all(t["passed"] for t in trials) and atlas_ok else 1
+
+
+def _atlas(out: Path, seeds: list[int], n_starts: int, report: Path) -> bool:
+    """Atlas trials (qpservo_clients.atlas_eval): `atlas-walk` once per seed, then `n_starts`
+    random starts; appends the Table V section to `report` and writes `out/atlas.json`.
+    Passes when every fixed-start trial passes and >= 95 % of the random starts converge,
+    all in view and within the joint ranges."""
+    started = time.monotonic()
+    fixed = [atlas_eval.run_atlas_trial(s, out / "atlas" / f"atlas-walk-s{s}") for s in seeds]
+    random = atlas_eval.random_starts(out / "atlas", n=n_starts) if n_starts > 0 else []
+    summary = atlas_eval.random_starts_summary(random) if random else {}
+    (out / "atlas.json").write_text(json.dumps({"trials": fixed, "random_starts": random, "summary": summary,
+                                                "wall_s": time.monotonic() - started}, indent=2))
+    with report.open("a") as f:
+        f.write("\n" + "\n".join(atlas_eval.report_section(fixed, random)) + "\n")
+    for r in fixed:
+        print(f"atlas-walk s{r['seed']}: {'PASS' if r['passed'] else 'FAIL ' + '; '.join(r['failures'])}")
+    if random:
+        print(f"atlas random starts: {summary}")
+    ok_random = not random or (summary["converged"] >= len(random) - max(1, len(random) // 20)
+                               and summary["always_in_view"] == len(random)
+                               and summary["within_joint_ranges"] == len(random))
+    return all(r["passed"] for r in fixed) and ok_random

@@ -7,6 +7,9 @@ action on arrival. The first step replaces, the others queue.
 Angles are the in-image angle of the finger line (DESIGN.md, paper Eq. 9). The paper
 quotes the gripper's approach instead, 90 degrees off: its "90 degree" vertical pick is
 a horizontal finger line here (0 degrees) and its "0 degree" place a vertical one (90).
+
+A scene whose robot moves by itself first (Atlas's walk) names the `sim/truth` body
+phase the user waits for (`wait_for_phase`) and how long after it begins they click.
 """
 
 from __future__ import annotations
@@ -27,7 +30,12 @@ class Step:
 
 @dataclass(frozen=True)
 class Scenario:
-    """A scripted run. `lifted` names an object that must end up `lift_check_m` higher."""
+    """A scripted run. `lifted` names an object that must end up `lift_check_m` higher.
+
+    `wait_for_phase`: click only once `sim/truth` `body.phase` is this, and `settle_s` of
+    sim time later [s]; `hold_s`: keep the run going this long (sim time) after the last
+    target was reached [s], e.g. to measure a steady state.
+    """
 
     name: str
     robot: str
@@ -36,10 +44,23 @@ class Scenario:
     paper: str
     lifted: str | None = None
     lift_check_m: float = 0.05
+    wait_for_phase: str | None = None
+    settle_s: float = 0.0
+    hold_s: float = 0.0
+
+
+PRE_GRASP_M = 0.08
+"""The Panda's pre-grasp: a click this far above the grasp point first [m], then straight
+down. Straight from the start pose, the fingers come in sideways and low and the leading
+finger hits the object (ball-3's ball, the pitcher's rim) before the hand is over it."""
 
 
 def _pick_and_lift(obj: str, lift_m: float) -> tuple[Step, ...]:
-    return (Step(obj, on_arrival="close", label="grasp"), Step(obj, lift_m=lift_m, label="lift"))
+    return (
+        Step(obj, lift_m=PRE_GRASP_M, label="approach"),
+        Step(obj, on_arrival="close", label="grasp"),
+        Step(obj, lift_m=lift_m, label="lift"),
+    )
 
 
 SCENARIOS: dict[str, Scenario] = {
@@ -70,5 +91,11 @@ SCENARIOS: dict[str, Scenario] = {
             Step("place_spot", angle_deg=90.0, lift_m=0.11, on_arrival="open", label="place"),
         ),
         "Tables III and IV",
+    ),
+    # Atlas walks five steps to the table (its head cameras move with it), then the user
+    # clicks the ball; the arm keeps following it while the body sways (Table V's SSE).
+    "atlas-walk": Scenario(
+        "atlas-walk", "atlas", "atlas-walk", (Step("ball", label="reach"),), "Table V",
+        wait_for_phase="standing", settle_s=0.5, hold_s=1.0,
     ),
 }

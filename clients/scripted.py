@@ -121,13 +121,24 @@ class _Latest:
 
 def click_pixels(truth: dict[str, Any], cameras: Sequence[PinholeCamera], step: Step,
                  rng: np.random.Generator) -> tuple[list[float], list[float]]:
-    """Where a person would click for `step`: the marker (raised by `lift_m`) in each image."""
+    """Where a person would click for `step`: the marker (raised by `lift_m`) in each image.
+
+    Cameras fixed in the world project the point themselves; cameras riding on the robot
+    (parent frame not `world`, e.g. Atlas's head) take the truth's `marker_px`, the
+    marker's projection through the true cameras where they are now (no lift possible).
+    """
     marker = np.asarray(truth["objects"][step.target]["marker_world"], dtype=float)
     point = marker + np.array([0.0, 0.0, step.lift_m])
     clicks = []
-    for camera in cameras:
-        T = camera.T_parent_cam  # Panda cameras: parent frame "world"
-        px = camera.project(T[:3, :3].T @ (point - T[:3, 3]))
+    for side, camera in zip(("left", "right"), cameras, strict=True):
+        if camera.parent_frame != "world":
+            if step.lift_m != 0.0:
+                raise ValueError(f"step {step.label or step.target}: lift_m needs world-fixed cameras, "
+                                 f"these ride on {camera.parent_frame!r}")
+            px = np.asarray(truth["objects"][step.target]["marker_px"][side], dtype=float)
+        else:
+            T = camera.T_parent_cam
+            px = camera.project(T[:3, :3].T @ (point - T[:3, 3]))
         noise = np.clip(rng.normal(0.0, CLICK_NOISE_PX, 2), -1.5, 1.5)
         clicks.append((px + noise).tolist())
     return clicks[0], clicks[1]
@@ -199,6 +210,8 @@ def _drive(scenario: Scenario, stack: Stack, client: ServoClient, latest: _Lates
     _wait(stack, lambda: client.status is not None and client.status["state"] == "idle", 60.0, "the service")
     query_cameras(client.session, ns, 10.0)  # the service's model is up
     cameras = true_cameras(scenario.scene)  # a person clicks on what the images show
+    if scenario.wait_for_phase is not None:
+        _wait_for_phase(stack, latest, scenario.wait_for_phase, scenario.settle_s, timeout_s)
     assert latest.truth is not None
     truth_start = latest.truth
     targets = []
@@ -226,10 +239,33 @@ def _drive(scenario: Scenario, stack: Stack, client: ServoClient, latest: _Lates
         _wait(stack, lambda: (client.status or {}).get("state") in ("converged", "halted", "idle"), 10.0,
               "the last gripper action")
         time.sleep(0.5)  # let a grasped object settle before reading the truth
+        if scenario.hold_s > 0.0:
+            _wait_sim_time(stack, latest, scenario.hold_s, 60.0 + 10.0 * scenario.hold_s)
     except ServoTimeoutError as exc:
         failure = str(exc)
     truth_end = latest.truth or truth_start
     return RunRecord(scenario, targets, list(statuses), truth_start, truth_end, 30.0, failure is None, failure)
+
+
+def _sim_time(latest: _Latest) -> float:
+    truth = latest.truth
+    return float(truth["stamp"]) if truth is not None else -float("inf")
+
+
+def _wait_sim_time(stack: Stack, latest: _Latest, duration_s: float, timeout_s: float) -> None:
+    """Wait until `duration_s` of sim time have passed (truth stamps) [s]."""
+    until = _sim_time(latest) + duration_s
+    _wait(stack, lambda: _sim_time(latest) >= until, timeout_s, f"{duration_s:g} s of sim time")
+
+
+def _wait_for_phase(stack: Stack, latest: _Latest, phase: str, settle_s: float, timeout_s: float) -> None:
+    """Wait until the truth's `body.phase` is `phase`, then `settle_s` of sim time more."""
+    def in_phase() -> bool:
+        truth = latest.truth
+        return truth is not None and (truth.get("body") or {}).get("phase") == phase
+
+    _wait(stack, in_phase, timeout_s, f"sim/truth body phase {phase!r}")
+    _wait_sim_time(stack, latest, settle_s, timeout_s)
 
 
 def _started(client: ServoClient, target_id: str) -> bool:

@@ -85,6 +85,11 @@ class Inbox:
         self.wake.set()
 
 
+TRACK_CLEAN_SCORE = 0.88
+"""A tracked target moves only on a clean match (NCC >= this; unoccluded ~0.98 on Atlas): the
+gripper reaching it covers the patch and would drag a looser match along (TargetTracker)."""
+
+
 class ServoService:
     """One robot's servo service on an open Zenoh session."""
 
@@ -366,7 +371,7 @@ class ServoService:
             if side not in self.target_trackers:
                 click = request.left_px if side == "left" else request.right_px
                 try:
-                    self.target_trackers[side] = TargetTracker(image.pixels, click)
+                    self.target_trackers[side] = TargetTracker(image.pixels, click, clean_score=TRACK_CLEAN_SCORE)
                 except InvalidInputError:
                     return  # too close to the border to track: keep the click
         tracked = [self.target_trackers[s].update(img.pixels) for s, img in zip(SIDES, images, strict=True)]

@@ -1,41 +1,37 @@
-"""Atlas walk-then-reach, end to end: router, `qpservo sim atlas --lockstep` and
-`qpservo serve --robot atlas` as real processes; the service knows nothing of the walk
-or the sway, its head cameras give mono8, its joint states are noisy and filtered."""
+"""Atlas walk-then-reach, end to end (paper IV-E, Table V): router, `qpservo sim atlas
+--lockstep` and `qpservo serve --robot atlas` as real processes, driven by the `atlas-walk`
+scenario's scripted user (clicks the ball after the walk, through the true head cameras).
+The service knows nothing of the walk or the sway; its head cameras give mono8, its joint
+states are noisy and filtered. Errors are measured from the sim's truth
+(qpservo_clients.atlas_eval): the true fingertip-midpoint pixel against the clicked point."""
 
-from collections.abc import Iterator
 from pathlib import Path
 
 import numpy as np
 import pytest
-from atlas_run import AtlasRun, run_atlas
-
-from qpservo.robot import RobotModel, RobotSpec
+from qpservo_clients.atlas_eval import MAX_SSE_PX, run_atlas_trial
 
 pytestmark = pytest.mark.slow
 
 
 @pytest.fixture(scope="module")
-def run(tmp_path_factory: pytest.TempPathFactory) -> Iterator[AtlasRun]:
-    log_dir: Path = tmp_path_factory.mktemp("atlas-e2e")
-    yield run_atlas(seed=0, tolerance_px=2.0, log_dir=log_dir)
+def trial(tmp_path_factory: pytest.TempPathFactory) -> dict:
+    out: Path = tmp_path_factory.mktemp("atlas-e2e")
+    return run_atlas_trial(seed=0, out_dir=out)
 
 
-def test_atlas_converges_after_the_walk_without_losing_the_gripper(run: AtlasRun) -> None:
-    assert np.all(run.start_error_px > 30.0)  # a real reach, not a start at the target
-    assert run.converged, (run.states[-5:], run.final_error_px)
-    # measured 2.59 / 4.41 px (seed 0, tolerance 2 px): perception bias + sway, see the xfail below
-    assert np.all(run.final_error_px <= 5.0), run.final_error_px
-    assert len(run.hold_error_px) >= 25  # the body keeps swaying while the arm holds
-    assert np.all(run.hold_error_px.mean(axis=0) <= 5.0), run.hold_error_px.mean(axis=0)
-    assert run.lost_frames == 0
-    robot = RobotModel(RobotSpec.load("atlas"))
-    q = np.array(run.q_history)
-    assert np.all(q >= robot.q_min - 1e-3) and np.all(q <= robot.q_max + 1e-3)
+def test_atlas_converges_after_the_walk_within_3px_despite_the_sway(trial: dict) -> None:
+    m = trial["atlas"]
+    assert m["reached"], trial["failures"]
+    assert np.all(np.array(m["start_error_px"]) > 30.0)  # a real reach, not a start at the target
+    assert m["hold_s"] >= 0.9  # the body keeps swaying while the arm follows the ball
+    assert np.all(np.array(m["error_at_arrival_px"]) <= MAX_SSE_PX), m["error_at_arrival_px"]
+    assert np.all(np.array(m["error_px"]["max"]) <= MAX_SSE_PX), m["error_px"]
+    assert trial["passed"], trial["failures"]
 
 
-@pytest.mark.xfail(reason="mono8 centroid of finger-cut markers is biased ~1.8 px and the arm "
-                          "holds still while the body sways +/-2 px: measured 2.59 / 4.41 px at "
-                          "convergence (seed 0, tolerance 2 px); issue #7 asks <= 3 px", strict=False)
-def test_atlas_true_error_within_3px_in_each_image(run: AtlasRun) -> None:
-    assert run.converged
-    assert np.all(run.final_error_px <= 3.0), run.final_error_px
+def test_atlas_never_loses_the_gripper_nor_leaves_the_joint_ranges(trial: dict) -> None:
+    m = trial["atlas"]
+    assert m["frames"] >= 60
+    assert m["in_view"] and m["feature_lost_frames"] == 0
+    assert m["joint_margin_rad"] >= 0.0

@@ -129,6 +129,28 @@ def test_target_tracker_reports_lost_then_recovers_by_full_search() -> None:
     np.testing.assert_allclose(back.px, [292.0, 372.0], atol=0.35)
 
 
+def test_target_tracker_with_clean_score_holds_under_a_sliding_occluder() -> None:
+    """With `clean_score` the target holds still while a dark bar slides over its patch and
+    is found again, in place, once uncovered."""
+    base = synthetic_view()
+    click = np.array([442.0, 312.0])
+    clean = TargetTracker(base, click, clean_score=0.88)
+    held = []
+    for k in range(12):
+        covered = base.copy()
+        x0 = 470 - 4 * k  # from the right edge of the patch to its middle
+        cv2.rectangle(covered, (x0, 280), (x0 + 60, 345), (20, 20, 22), -1)
+        obs = clean.update(covered)
+        held.append(obs.px.copy())
+        if obs.found:
+            np.testing.assert_allclose(obs.px, click, atol=0.35)
+    assert np.abs(np.array(held) - click).max() <= 0.35
+    assert not clean.last.found  # half covered: not a clean match
+    back = clean.update(base)
+    assert back.found
+    np.testing.assert_allclose(back.px, click, atol=0.35)
+
+
 @pytest.mark.parametrize(
     ("click", "kwargs"),
     [((3.0, 100.0), {}), ((np.nan, 1.0), {}), ((100.0, 100.0), {"min_score": 1.5})],

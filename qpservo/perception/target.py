@@ -7,6 +7,12 @@ confidence and the peak is refined to sub-pixel by a parabola through its
 neighbours, `d = (s_- - s_+) / (2 (s_- - 2 s_0 + s_+))` per axis. Below `min_score`
 the target is lost; the next frames search the whole image until it is found.
 The template is never updated (no drift).
+
+With `clean_score` (a target the gripper will cover, e.g. the object it reaches for), only
+a clean match (`s >= clean_score`) moves the target: a partly covered patch scores lower
+and its peak slides with the occluder, so below `clean_score` the target holds its last
+clean position (not found) and the search stays in the window around it, never the
+whole image (a target that cannot teleport is not re-found on the hand).
 """
 
 from __future__ import annotations
@@ -51,6 +57,8 @@ class TargetTracker:
         half_size_px: template half-size [px].
         search_radius_px: largest motion between frames [px].
         min_score: NCC below which the target is lost.
+        clean_score: if given, NCC below which the target holds its last clean position
+            (partly covered) and the search stays local (see the module docstring).
 
     Raises:
         InvalidInputError: bad image, click outside it, or too close to the border.
@@ -59,6 +67,7 @@ class TargetTracker:
     def __init__(
         self, image: np.ndarray, click_px: tuple[float, float] | np.ndarray,
         half_size_px: int = 12, search_radius_px: int = 40, min_score: float = 0.7,
+        clean_score: float | None = None,
     ) -> None:
         image = validate_image(image)
         click = np.asarray(click_px, dtype=float)
@@ -66,6 +75,8 @@ class TargetTracker:
             raise InvalidInputError(f"click_px must be two finite numbers (u, v), got {click_px!r}")
         H, W = image.shape[:2]
         h = int(half_size_px)
+        if clean_score is not None and not min_score <= clean_score < 1.0:
+            raise InvalidInputError(f"need min_score <= clean_score < 1, got {min_score}, {clean_score}")
         if h < 2 or search_radius_px < 1 or not 0.0 < min_score < 1.0:
             raise InvalidInputError(
                 "need half_size_px >= 2, search_radius_px >= 1 and 0 < min_score < 1, got "
@@ -78,6 +89,7 @@ class TargetTracker:
                 f"{W}x{H} image"
             )
         self.half_size_px, self.search_radius_px, self.min_score = h, int(search_radius_px), min_score
+        self.clean_score = clean_score
         self.template = luminance(image)[vi - h : vi + h + 1, ui - h : ui + h + 1].copy()
         self._offset = click - np.array([ui, vi], float)  # click within its template centre pixel
         self.shape = image.shape
@@ -91,7 +103,7 @@ class TargetTracker:
         gray = luminance(image)
         H, W = gray.shape
         h, r = self.half_size_px, self.search_radius_px
-        if self.last.found:
+        if self.last.found or self.clean_score is not None:
             c = np.round(self.last.px - self._offset).astype(int)
             u0, v0 = max(c[0] - r - h, 0), max(c[1] - r - h, 0)
             u1, v1 = min(c[0] + r + h + 1, W), min(c[1] + r + h + 1, H)
@@ -104,9 +116,10 @@ class TargetTracker:
             return obs
         scores = cv2.matchTemplate(window, self.template, cv2.TM_CCOEFF_NORMED)
         _, best, _, (bx, by) = cv2.minMaxLoc(scores)
-        if not best >= self.min_score:
+        threshold = self.min_score if self.clean_score is None else self.clean_score
+        if not best >= threshold:
             obs = TargetObservation(False, self.last.px, float(best),
-                                    f"best match {best:.2f} < {self.min_score} (occluded or gone)")
+                                    f"best match {best:.2f} < {threshold} (occluded or gone)")
             self.last = obs
             return obs
         du = dv = 0.0
