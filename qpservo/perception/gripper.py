@@ -54,10 +54,9 @@ class DetectorParams:
             smaller and yellowness already vouches for it.
         radius_ratio_ramp_mono: the same for mono8, where a marker cut by its finger is
             measured by its (smaller) visible blob. Atlas (`atlas.toml [perception]`)
-            loosens both mono8 ramps: its fingertips, 0.13 m apart at 0.5-0.8 m from the
-            head cameras, differ in depth by up to ~20 % and its finger shafts cut the
-            markers; the Panda keeps them tight (highlights on its white links are small
-            bright blobs too).
+            loosens it: its fingertip markers, 0.19 m apart at 0.5-0.8 m from the head
+            cameras, differ in depth by up to ~20 %; the Panda keeps it tight (highlights
+            on its white links are small bright blobs too).
         separation_range_r: accepted marker distance in marker radii (the Panda's
             fingertips are 4.7 to 13.6 radii apart in 3D; projection shortens it).
         min_confidence: `found` threshold.
