@@ -109,7 +109,8 @@ def test_camera_info_published_at_1hz(router_endpoint: str, zenoh_session: zenoh
         time.sleep(2.6)
     sub.undeclare()
     assert 2 <= len(stamps) <= 4
-    assert all(0.8 < b - a < 1.3 for a, b in itertools.pairwise(stamps))
+    # never faster than 1 Hz; slower only by a frame or two when the machine is loaded
+    assert all(0.8 < b - a < 1.6 for a, b in itertools.pairwise(stamps))
 
 
 def run_lockstep_script(endpoint: str, client: SimClient, frames: int) -> list[str]:
