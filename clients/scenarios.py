@@ -73,7 +73,7 @@ SCENARIOS: dict[str, Scenario] = {
     },
     **{
         f"panda-pitcher-{trial}": Scenario(
-            f"panda-pitcher-{trial}", "panda", f"pitcher-{trial}", _pick_and_lift("pitcher", 0.10),
+            f"panda-pitcher-{trial}", "panda", f"pitcher-{trial}", _pick_and_lift("pitcher", 0.07),
             f"Table II, trial {trial}", lifted="pitcher", lift_check_m=0.04,
         )
         for trial in (1, 2)

@@ -41,12 +41,7 @@ def test_quick_eval_writes_the_report_and_every_figure(quick_eval: tuple[int, di
         assert any(folder.glob("*_start.png")) and any(folder.glob("*_end.png"))
 
 
-_KNOWN = {  # measured failures (issue #6 eval), kept visible: they pass when fixed
-    "panda-ball-3": "left fingertip marker hidden behind the ball as the fingers straddle it: feature_lost",
-    "panda-pitcher-1": "the hand tips the pitcher over on the approach; joint6 at its limit: unreachable",
-    "panda-pitcher-2": "the hand tips the pitcher over on the approach; joint6 at its limit: unreachable",
-    "panda-keyboard-box": "lower fingertip marker half hidden by the held box's front face: feature_lost on carry",
-}
+_KNOWN: dict[str, str] = {}  # measured failures (issue #6 eval), kept visible: they pass when fixed
 
 
 @pytest.mark.slow
