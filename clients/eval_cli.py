@@ -109,7 +109,7 @@ def _atlas(out: Path, seeds: list[int], n_starts: int, report: Path) -> bool:
         print(f"atlas-walk s{r['seed']}: {'PASS' if r['passed'] else 'FAIL ' + '; '.join(r['failures'])}")
     if random:
         print(f"atlas random starts: {summary}")
-    ok_random = not random or (summary["converged"] >= len(random) - max(1, len(random) // 20)
+    ok_random = not random or (summary["passed"] >= len(random) - max(1, len(random) // 20)
                                and summary["always_in_view"] == len(random)
                                and summary["within_joint_ranges"] == len(random))
     return all(r["passed"] for r in fixed) and ok_random
