@@ -44,11 +44,11 @@ from qpservo.messages import (
     encode_joint_command,
 )
 from qpservo.mission import Mission, State
-from qpservo.perception.gripper import detector_params
-from qpservo.perception.target import TargetTracker
+from qpservo.perception.gripper import GripperDetection, detector_params
 from qpservo.perception.tracker import GripperTracker
 from qpservo.robot import RobotModel, RobotSpec
 from qpservo.status import StatusCode
+from qpservo.target_follower import TargetFollower
 from qpservo.transport import namespace
 
 JSON = zenoh.Encoding.APPLICATION_JSON
@@ -103,7 +103,7 @@ class ServoService:
         self.cameras: dict[str, PinholeCamera] = {}
         detector = detector_params(spec.extra.get("perception"))  # robot TOML [perception]
         self.trackers = {s: GripperTracker(detector) for s in SIDES}
-        self.target_trackers: dict[str, TargetTracker] = {}
+        self.target_follower: TargetFollower | None = None
         self.state: State = State.FAULT
         self.reason: str | None = "no_camera_info"
         self.last_status: ControllerStatus | None = None
@@ -312,7 +312,7 @@ class ServoService:
 
     def _activate(self, request: TargetRequest) -> None:
         """Make `request` the controller's target (and start following it in the images)."""
-        self.target_trackers = {}
+        self.target_follower = None
         if self.controller is not None:
             self.controller.set_target(_stereo_target(request))
 
@@ -352,7 +352,7 @@ class ServoService:
             self._publish_command(self.controller.brake(), left.seq, arrival_s)
             return
         detections = {s: self.trackers[s].update(img.pixels) for s, img in zip(SIDES, (left, right), strict=True)}
-        self._follow_target((left, right))
+        self._follow_target((left, right), list(detections.values()), joint_state)
         observation = Observation(
             joint_state.names, joint_state.position, joint_state.velocity,
             tuple(d.fingertips_px if d.found else None for d in detections.values()),  # type: ignore[arg-type]
@@ -360,26 +360,27 @@ class ServoService:
         command = self._decide(observation, now)
         self._publish_command(command, left.seq, arrival_s)
 
-    def _follow_target(self, images: tuple[Image, Image]) -> None:
-        """With `track_target`, move the controller's target with the clicked image patch."""
+    def _follow_target(self, images: tuple[Image, Image], detections: list[GripperDetection],
+                       joint_state: JointState) -> None:
+        """With `track_target`, move the controller's target with the clicked patch
+        (`TargetFollower`: matched while the gripper is away, anchored when it covers it)."""
         request = self.mission.active
         if request is None and self.config.controller.after_convergence == "track":
             request = self.mission.reached
         if not self.config.service.track_target or request is None or self.controller is None:
             return
-        for side, image in zip(SIDES, images, strict=True):
-            if side not in self.target_trackers:
-                click = request.left_px if side == "left" else request.right_px
-                try:
-                    self.target_trackers[side] = TargetTracker(image.pixels, click, clean_score=TRACK_CLEAN_SCORE)
-                except InvalidInputError:
-                    return  # too close to the border to track: keep the click
-        tracked = [self.target_trackers[s].update(img.pixels) for s, img in zip(SIDES, images, strict=True)]
-        if all(t.found for t in tracked):
-            target = self.controller.target
-            if target is not None:
-                self.controller.retarget((float(tracked[0].px[0]), float(tracked[0].px[1])),
-                                         (float(tracked[1].px[0]), float(tracked[1].px[1])))
+        pixels = [image.pixels for image in images]
+        self.robot.set_joint_positions(joint_state.names, joint_state.position)
+        if self.target_follower is None:
+            try:
+                self.target_follower = TargetFollower(self.robot, self.controller.cameras, pixels,
+                                                      [request.left_px, request.right_px], TRACK_CLEAN_SCORE)
+            except InvalidInputError:
+                return  # too close to the border to track: keep the click
+        tracked = self.target_follower.update(pixels, detections)
+        if tracked is not None and self.controller.target is not None:
+            self.controller.retarget((float(tracked[0][0]), float(tracked[0][1])),
+                                     (float(tracked[1][0]), float(tracked[1][1])))
 
     def _decide(self, observation: Observation, now: float) -> Command:
         """Run the controller and turn its status into the service state."""
