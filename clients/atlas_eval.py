@@ -33,6 +33,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+
 from qpservo_clients.report import write_report
 from qpservo_clients.scenarios import SCENARIOS, Scenario
 from qpservo_clients.scripted import RunRecord, run_scenario
@@ -84,11 +85,11 @@ def random_start_scene(seed: int, out_dir: Path, base: str = "atlas-walk") -> tu
     """A copy of scene `base` whose arm starts at a random configuration (seeded) in which the
     service's detector finds the gripper in both images; returns (scene path, arm q [rad])."""
     import cv2
-    from qpservo_sim.scene import scene_path
-    from qpservo_sim.world import World
 
     from qpservo.perception.gripper import detect_gripper, detector_params
     from qpservo.robot import RobotSpec
+    from qpservo_sim.scene import scene_path
+    from qpservo_sim.world import World
 
     world = World(base, seed)
     params = detector_params(RobotSpec.load(world.scene.robot.name).extra.get("perception"))

@@ -27,11 +27,11 @@ matplotlib.use("Agg")
 import cv2
 import matplotlib.pyplot as plt
 import numpy as np
+
+from qpservo.camera import PinholeCamera
 from qpservo_clients.evaluation import JointLimits, run_trial
 from qpservo_clients.scenarios import Scenario, Step
 from qpservo_clients.scripted import true_cameras
-
-from qpservo.camera import PinholeCamera
 
 REACH_LIFT_M = 0.10
 REACH = Scenario("calibration-reach", "panda", "ball-1", (Step("ball", lift_m=REACH_LIFT_M, label="reach"),),

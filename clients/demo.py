@@ -12,10 +12,11 @@ import sys
 from pathlib import Path
 from typing import Any
 
+from tqdm import tqdm
+
 from qpservo_clients.report import TABLE_HEADER, table_rows, write_report
 from qpservo_clients.scenarios import SCENARIOS
 from qpservo_clients.scripted import run_scenario
-from tqdm import tqdm
 
 HELP = "run one of the paper's experiments end to end (router + sim + service + scripted client) with a report"
 

@@ -21,9 +21,10 @@ import time
 from pathlib import Path
 from typing import Any
 
+from tqdm import tqdm
+
 from qpservo_clients import atlas_eval, calibration_study, eval_report
 from qpservo_clients.evaluation import PAPER_SCENARIOS, paper_trials
-from tqdm import tqdm
 
 HELP = "reproduce the paper's Panda experiments (Tables I-IV) and a calibration-error study, with a report"
 

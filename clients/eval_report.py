@@ -13,6 +13,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+
 from qpservo_clients.calibration_study import IBVS_MAX_ERROR_MM, METHODS, aggregate, markdown_table
 from qpservo_clients.paper_reference import PAPER_ROWS, TABLE_TITLES, PaperRow
 

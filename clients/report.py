@@ -20,10 +20,10 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
-from qpservo_clients.scripted import RunRecord, Snapshot, TargetRecord
 
 from qpservo.perception.gripper import detect_gripper
 from qpservo.perception.overlay import draw_stereo, save_png
+from qpservo_clients.scripted import RunRecord, Snapshot, TargetRecord
 
 REACHED_STATES = ("converged", "grasping")
 

@@ -18,12 +18,12 @@ from typing import Any
 
 import numpy as np
 import zenoh
-from qpservo_clients.client import ServoClient, ServoTimeoutError
-from qpservo_clients.scenarios import Scenario, Step
 
 from qpservo.camera import PinholeCamera
 from qpservo.launch import Stack
 from qpservo.messages import decode_camera_info, decode_image
+from qpservo_clients.client import ServoClient, ServoTimeoutError
+from qpservo_clients.scenarios import Scenario, Step
 
 CLICK_NOISE_PX = 0.7
 """Standard deviation of a person's click [px] (clipped to 1.5 px)."""

@@ -13,9 +13,8 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
-from qpservo_clients.client import ServoClient, ServoTimeoutError
-
 from qpservo.transport import add_zenoh_arguments
+from qpservo_clients.client import ServoClient, ServoTimeoutError
 
 
 @dataclass(frozen=True)

@@ -9,9 +9,8 @@ from __future__ import annotations
 import math
 from typing import Any
 
-from qpservo_sim.world import World
-
 from qpservo.benchmarking import summarize, time_calls
+from qpservo_sim.world import World
 
 
 def bench_render_stereo(scene: str = "ball-1", repeats: int = 60) -> dict[str, Any]:

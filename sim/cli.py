@@ -15,13 +15,12 @@ import sys
 import threading
 from pathlib import Path
 
+from qpservo.errors import InvalidConfigError
+from qpservo.transport import add_zenoh_arguments, open_session
 from qpservo_sim.node import NodeConfig, SimNode
 from qpservo_sim.scene import list_scenes, load_scene
 from qpservo_sim.snapshot import save_snapshot
 from qpservo_sim.world import World
-
-from qpservo.errors import InvalidConfigError
-from qpservo.transport import add_zenoh_arguments, open_session
 
 HELP = "headless MuJoCo sim: renders the stereo cameras, publishes images and state, obeys commands"
 DEFAULT_SCENES = {"panda": "ball-1", "atlas": "atlas-walk"}

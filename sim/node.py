@@ -26,14 +26,14 @@ from typing import Any
 
 import numpy as np
 import zenoh
-from qpservo_sim.calibration import perturb_camera
-from qpservo_sim.commands import JointCommand, decode_gripper_command, decode_joint_command
-from qpservo_sim.noise import JointStateNoise
-from qpservo_sim.world import STEREO, World
 
 from qpservo.camera import PinholeCamera
 from qpservo.errors import InvalidInputError
 from qpservo.transport import namespace
+from qpservo_sim.calibration import perturb_camera
+from qpservo_sim.commands import JointCommand, decode_gripper_command, decode_joint_command
+from qpservo_sim.noise import JointStateNoise
+from qpservo_sim.world import STEREO, World
 
 JSON = zenoh.Encoding.APPLICATION_JSON
 MAX_LAG_S = 0.25

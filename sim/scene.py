@@ -23,9 +23,9 @@ from typing import Any
 
 import mujoco
 import numpy as np
-from qpservo_sim.motion import MotionSpec, parse_motion
 
 from qpservo.errors import InvalidConfigError
+from qpservo_sim.motion import MotionSpec, parse_motion
 
 SCENES_DIR = Path(__file__).parent / "scenes"
 ASSETS_DIR = Path(__file__).parent / "assets"

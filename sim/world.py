@@ -37,11 +37,11 @@ from typing import Any
 import cv2
 import mujoco
 import numpy as np
-from qpservo_sim.motion import BodyMotion, BodyPose
-from qpservo_sim.scene import MARKER_SITE, OBJECT_BODY, Scene, load_scene
 
 from qpservo.camera import PinholeCamera
 from qpservo.errors import InvalidCameraError, InvalidInputError, RobotModelError
+from qpservo_sim.motion import BodyMotion, BodyPose
+from qpservo_sim.scene import MARKER_SITE, OBJECT_BODY, Scene, load_scene
 
 STEREO = ("left", "right")
 R_MJCAM_OPTICAL = np.diag([1.0, -1.0, -1.0])

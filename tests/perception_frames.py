@@ -16,6 +16,7 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 
 import mujoco
 import numpy as np
+
 from qpservo_sim.world import STEREO, World
 
 NOMINAL_Q = np.array([0.0, -0.3, 0.0, -2.2, 0.0, 1.9, 0.785])

@@ -13,11 +13,11 @@ from typing import Any
 
 import numpy as np
 import zenoh
-from qpservo_sim.node import NodeConfig, SimNode
-from qpservo_sim.world import STEREO, World
 
 from qpservo.camera import PinholeCamera
 from qpservo.transport import make_config
+from qpservo_sim.node import NodeConfig, SimNode
+from qpservo_sim.world import STEREO, World
 
 NAME = "simtest"
 NS = f"qpservo/{NAME}"

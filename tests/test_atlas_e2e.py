@@ -9,6 +9,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+
 from qpservo_clients.atlas_eval import MAX_SSE_PX, run_atlas_trial
 
 pytestmark = pytest.mark.slow

@@ -9,6 +9,7 @@ import os
 from pathlib import Path
 
 import pytest
+
 from qpservo_clients.atlas_eval import random_starts, random_starts_summary
 
 pytestmark = pytest.mark.slow

@@ -7,7 +7,6 @@ import math
 
 import numpy as np
 import pytest
-from qpservo_sim.kinematic import START_Q, KinematicWorld
 
 from qpservo.config import ControllerConfig
 from qpservo.controller import Controller, ControllerStatus, StereoTarget
@@ -15,6 +14,7 @@ from qpservo.errors import InvalidInputError, SolverError
 from qpservo.features import camera_features, pixel_error_norms, project_fingertips
 from qpservo.robot import RobotModel
 from qpservo.status import StatusCode
+from qpservo_sim.kinematic import START_Q, KinematicWorld
 
 RNG = np.random.default_rng(7)
 

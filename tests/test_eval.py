@@ -13,11 +13,11 @@ from typing import Any
 
 import numpy as np
 import pytest
+
+from qpservo.cli import main
 from qpservo_clients.calibration_study import triangulate_true
 from qpservo_clients.evaluation import PAPER_SCENARIOS, check_trial
 from qpservo_clients.scripted import true_cameras
-
-from qpservo.cli import main
 
 
 @pytest.fixture(scope="module")

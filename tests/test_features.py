@@ -3,7 +3,6 @@ for cameras fixed in the world and cameras carried by the robot."""
 
 import numpy as np
 import pytest
-from qpservo_sim.kinematic import stereo_cameras
 
 from qpservo.camera import PinholeCamera, look_at
 from qpservo.errors import InvalidInputError
@@ -15,6 +14,7 @@ from qpservo.features import (
     wrap_line_angle,
 )
 from qpservo.robot import RobotModel, RobotSpec
+from qpservo_sim.kinematic import stereo_cameras
 
 H = 1e-6
 

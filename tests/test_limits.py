@@ -6,13 +6,13 @@ from __future__ import annotations
 import numpy as np
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
-from qpservo_sim.kinematic import KinematicWorld, stereo_cameras
 
 from qpservo.config import ControllerConfig
 from qpservo.controller import Controller, Observation, StereoTarget
 from qpservo.features import project_fingertips
 from qpservo.robot import RobotModel
 from qpservo.status import StatusCode
+from qpservo_sim.kinematic import KinematicWorld, stereo_cameras
 
 WORLD = KinematicWorld()
 CONTROLLERS = {

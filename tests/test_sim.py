@@ -18,12 +18,12 @@ import mujoco
 import numpy as np
 import pytest
 import zenoh
-from qpservo_sim.commands import MAX_COMMAND_BYTES
-from qpservo_sim.scene import list_scenes, load_scene
-from qpservo_sim.world import STEREO
 from sim_harness import NS, SimClient, running_sim
 
 from qpservo.camera import PinholeCamera
+from qpservo_sim.commands import MAX_COMMAND_BYTES
+from qpservo_sim.scene import list_scenes, load_scene
+from qpservo_sim.world import STEREO
 
 ARM = [f"joint{i}" for i in range(1, 8)]
 PANDA_SCENES = [s for s in list_scenes() if load_scene(s).robot.name == "panda"]

@@ -7,13 +7,13 @@ import math
 
 import numpy as np
 import pytest
+
+from qpservo.errors import InvalidConfigError, InvalidInputError
 from qpservo_sim.bench import bench_render_stereo, bench_sim_step
 from qpservo_sim.calibration import perturb_camera
 from qpservo_sim.commands import decode_gripper_command, decode_joint_command
 from qpservo_sim.scene import list_scenes, load_scene
 from qpservo_sim.world import World
-
-from qpservo.errors import InvalidConfigError, InvalidInputError
 
 ARM = [f"joint{i}" for i in range(1, 8)]
 PANDA_QDOT_MAX = [2.175, 2.175, 2.175, 2.175, 2.61, 2.61, 2.61]

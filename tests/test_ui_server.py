@@ -16,12 +16,12 @@ import cv2
 import numpy as np
 import pytest
 import zenoh
-from qpservo_clients.ui.app import UIApp
 
 from qpservo.camera import PinholeCamera, look_at
 from qpservo.launch import Stack
 from qpservo.messages import encode, image_attachment
 from qpservo.transport import make_config
+from qpservo_clients.ui.app import UIApp
 
 NAME = "uitest"
 NS = f"qpservo/{NAME}"

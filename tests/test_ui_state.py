@@ -5,10 +5,9 @@ from __future__ import annotations
 import threading
 import time
 
+from qpservo.messages import TargetRequest
 from qpservo_clients.ui.hub import Hub
 from qpservo_clients.ui.targets import TargetBook
-
-from qpservo.messages import TargetRequest
 
 
 def test_a_slow_reader_gets_only_the_newest_frame_but_every_event() -> None:

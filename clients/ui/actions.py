@@ -14,11 +14,10 @@ import time
 import uuid
 from typing import Any
 
-from qpservo_clients.client import ServoClient
-from qpservo_clients.ui.feed import SIDES, Feed
-
 from qpservo.errors import InvalidInputError
 from qpservo.messages import GRIPPER_ACTIONS, decode_json, decode_target
+from qpservo_clients.client import ServoClient
+from qpservo_clients.ui.feed import SIDES, Feed
 
 CLEARABLE_STATES = ("servoing", "halted")
 

@@ -5,15 +5,15 @@ from __future__ import annotations
 import threading
 
 import zenoh
+
+from qpservo.errors import InvalidConfigError
+from qpservo.transport import namespace
 from qpservo_clients.client import ServoClient
 from qpservo_clients.ui.actions import Actions
 from qpservo_clients.ui.feed import Feed
 from qpservo_clients.ui.frames import FrameEncoder
 from qpservo_clients.ui.hub import Hub
 from qpservo_clients.ui.server import UIServer
-
-from qpservo.errors import InvalidConfigError
-from qpservo.transport import namespace
 
 
 class UIApp:

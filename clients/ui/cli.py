@@ -7,9 +7,8 @@ import signal
 import sys
 import threading
 
-from qpservo_clients.ui.app import UIApp
-
 from qpservo.transport import add_zenoh_arguments, namespace, open_session
+from qpservo_clients.ui.app import UIApp
 
 HELP = "serve the point-and-click web page: both camera views, click a target in each, go"
 

@@ -15,13 +15,13 @@ from typing import Any
 
 import numpy as np
 import zenoh
-from qpservo_clients.ui.epipolar import fundamental_matrix
-from qpservo_clients.ui.hub import Hub
-from qpservo_clients.ui.targets import TargetBook
 
 from qpservo.camera import PinholeCamera
 from qpservo.errors import InvalidCameraError, InvalidInputError
 from qpservo.messages import decode_camera_info, decode_target
+from qpservo_clients.ui.epipolar import fundamental_matrix
+from qpservo_clients.ui.hub import Hub
+from qpservo_clients.ui.targets import TargetBook
 
 SIDES = ("left", "right")
 INFO_QUERY_PERIOD_S = 1.0

@@ -15,11 +15,11 @@ from typing import Any
 
 import cv2
 import numpy as np
-from qpservo_clients.ui.feed import Feed
-from qpservo_clients.ui.hub import Hub
 
 from qpservo.errors import InvalidInputError
 from qpservo.messages import decode_image
+from qpservo_clients.ui.feed import Feed
+from qpservo_clients.ui.hub import Hub
 
 
 def encode_jpeg(pixels: np.ndarray, quality: int) -> bytes:

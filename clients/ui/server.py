@@ -21,11 +21,10 @@ from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
 from importlib import resources
 from typing import Any
 
-from qpservo_clients.ui.actions import Actions
-from qpservo_clients.ui.hub import Hub
-
 from qpservo.errors import InvalidInputError
 from qpservo.messages import encode
+from qpservo_clients.ui.actions import Actions
+from qpservo_clients.ui.hub import Hub
 
 MAX_BODY_BYTES = 65536
 KEEPALIVE_S = 10.0
