@@ -17,9 +17,11 @@ pytestmark = pytest.mark.slow
 N = int(os.environ.get("ATLAS_STARTS", "5"))
 
 
-@pytest.mark.xfail(reason="measured 7/10 pass (seeds 0-9): in seeds 1 and 6 the target tracker is dragged "
-                          "onto the passing hand (the service reports ~1 px, the truth 65 / 6 px); seed 7 "
-                          "(157 px start) is unreachable", strict=False)
+@pytest.mark.xfail(reason="measured 12/20 pass on the true error (seeds 0-19; 19 converge, all 20 stay in the "
+                          "joint ranges, 19 keep the gripper in view): in seeds 1, 7, 10, 18 the approaching hand "
+                          "knocks the ball off its stand (true error 45-104 px during the hold while the service "
+                          "holds its anchored target); seeds 6, 11, 12 end at 3.3-6.9 px max over the 1 s hold; "
+                          "seed 15 loses the gripper. Needs a pre-grasp approach for Atlas.", strict=False)
 def test_random_starts_converge_in_view_within_the_joint_ranges(tmp_path: Path) -> None:
     results = random_starts(tmp_path, n=N)
     summary = random_starts_summary(results)
