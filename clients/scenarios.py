@@ -84,7 +84,9 @@ SCENARIOS: dict[str, Scenario] = {
         # turn is ambiguous (a line's angle is modulo 180: the two cameras pick opposite turns);
         # with a vertical finger line the hand reaches ~10 cm below the TCP. Hence: lift, carry
         # at 45 degrees (the turn's direction), release 11 cm above the spot at 90 degrees.
+        # The pre-grasp click keeps the hand from knocking the standing box over (seed 2 did).
         (
+            Step("keyboard_box", angle_deg=0.0, lift_m=PRE_GRASP_M, label="approach"),
             Step("keyboard_box", angle_deg=0.0, on_arrival="close", label="pick"),
             Step("keyboard_box", angle_deg=0.0, lift_m=0.15, label="lift"),
             Step("place_spot", angle_deg=45.0, lift_m=0.13, label="carry"),

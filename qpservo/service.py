@@ -313,6 +313,7 @@ class ServoService:
     def _activate(self, request: TargetRequest) -> None:
         """Make `request` the controller's target (and start following it in the images)."""
         self.target_follower = None
+        self.last_status = None  # no error is reported for it before its first frame
         if self.controller is not None:
             self.controller.set_target(_stereo_target(request))
 
