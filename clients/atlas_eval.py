@@ -142,7 +142,7 @@ def atlas_metrics(record: RunRecord, log: AtlasTruthLog, hold_s: float, q_min: n
     out: dict[str, Any] = {"reached": False}
     if not record.targets:
         return out
-    target = record.targets[0]
+    target = record.targets[-1]  # the reach (an approach click may come first)
     t_click = float(record.truth_start["stamp"])
     marker0 = np.array([record.truth_start["objects"][log.obj]["marker_px"][s] for s in SIDES], float)
     offset = np.array([target.left_px, target.right_px], float) - marker0

@@ -55,6 +55,10 @@ down. Straight from the start pose, the fingers come in sideways and low and the
 finger hits the object (ball-3's ball, the pitcher's rim) before the hand is over it."""
 
 
+ATLAS_PRE_GRASP_M = 0.06
+"""Atlas's pre-grasp: a click this far above the ball first [m]."""
+
+
 def _pick_and_lift(obj: str, lift_m: float) -> tuple[Step, ...]:
     return (
         Step(obj, lift_m=PRE_GRASP_M, label="approach"),
@@ -97,7 +101,10 @@ SCENARIOS: dict[str, Scenario] = {
     # Atlas walks five steps to the table (its head cameras move with it), then the user
     # clicks the ball; the arm keeps following it while the body sways (Table V's SSE).
     "atlas-walk": Scenario(
-        "atlas-walk", "atlas", "atlas-walk", (Step("ball", label="reach"),), "Table V",
+        "atlas-walk", "atlas", "atlas-walk",
+        # a pre-grasp click above the ball first: straight from a random start, the hand can
+        # sweep the ball off its stand
+        (Step("ball", lift_m=ATLAS_PRE_GRASP_M, label="approach"), Step("ball", label="reach")), "Table V",
         wait_for_phase="standing", settle_s=0.5, hold_s=1.0,
     ),
 }

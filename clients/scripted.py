@@ -124,21 +124,16 @@ def click_pixels(truth: dict[str, Any], cameras: Sequence[PinholeCamera], step: 
     """Where a person would click for `step`: the marker (raised by `lift_m`) in each image.
 
     Cameras fixed in the world project the point themselves; cameras riding on the robot
-    (parent frame not `world`, e.g. Atlas's head) take the truth's `marker_px`, the
-    marker's projection through the true cameras where they are now (no lift possible).
+    (parent frame not `world`, e.g. Atlas's head) project it from where the truth says
+    they are now (`cameras.*.T_world_camera`; intrinsics are never perturbed).
     """
     marker = np.asarray(truth["objects"][step.target]["marker_world"], dtype=float)
     point = marker + np.array([0.0, 0.0, step.lift_m])
     clicks = []
     for side, camera in zip(("left", "right"), cameras, strict=True):
-        if camera.parent_frame != "world":
-            if step.lift_m != 0.0:
-                raise ValueError(f"step {step.label or step.target}: lift_m needs world-fixed cameras, "
-                                 f"these ride on {camera.parent_frame!r}")
-            px = np.asarray(truth["objects"][step.target]["marker_px"][side], dtype=float)
-        else:
-            T = camera.T_parent_cam
-            px = camera.project(T[:3, :3].T @ (point - T[:3, 3]))
+        T = camera.T_parent_cam if camera.parent_frame == "world" else np.asarray(
+            truth["cameras"][side]["T_world_camera"], dtype=float)
+        px = camera.project(T[:3, :3].T @ (point - T[:3, 3]))
         noise = np.clip(rng.normal(0.0, CLICK_NOISE_PX, 2), -1.5, 1.5)
         clicks.append((px + noise).tolist())
     return clicks[0], clicks[1]

@@ -361,6 +361,7 @@ class World:
             "tcp_px": self.project(tcp),
             "fingertips": fingertips,
             "objects": objects,
+            "cameras": {name: {"T_world_camera": self.T_world_cam(name).tolist()} for name in STEREO},
         }
 
     def render(self, camera: str) -> np.ndarray:

@@ -48,6 +48,10 @@ def _parabola(sm: float, s0: float, sp: float) -> float:
     return 0.0 if den >= 0.0 else float(np.clip(0.5 * (sm - sp) / den, -0.5, 0.5))
 
 
+MIN_TEMPLATE_STD = 3.0
+"""A template flatter than this (grey-level standard deviation) matches anywhere: refused."""
+
+
 class TargetTracker:
     """Follow a clicked pixel from frame to frame in one camera.
 
@@ -91,6 +95,11 @@ class TargetTracker:
         self.half_size_px, self.search_radius_px, self.min_score = h, int(search_radius_px), min_score
         self.clean_score = clean_score
         self.template = luminance(image)[vi - h : vi + h + 1, ui - h : ui + h + 1].copy()
+        if float(np.std(self.template)) < MIN_TEMPLATE_STD:
+            raise InvalidInputError(
+                f"the clicked patch at ({click[0]:.1f}, {click[1]:.1f}) has no texture to track "
+                f"(grey-level spread {np.std(self.template):.2f} < {MIN_TEMPLATE_STD})"
+            )
         self._offset = click - np.array([ui, vi], float)  # click within its template centre pixel
         self.shape = image.shape
         self.last = TargetObservation(True, click.copy(), 1.0)
