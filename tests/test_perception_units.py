@@ -200,3 +200,9 @@ def test_bench_returns_positive_percentiles() -> None:
     result = bench_perception_stereo(n_frames=20)
     assert set(result) >= {"perception_stereo_ms_p50", "perception_stereo_ms_p99"}
     assert 0.0 < result["perception_stereo_ms_p50"] <= result["perception_stereo_ms_p99"]
+
+
+def test_a_textureless_click_is_refused_rather_than_matched_anywhere() -> None:
+    flat = np.full((340, 640), 120, np.uint8)
+    with pytest.raises(InvalidInputError, match="no texture to track"):
+        TargetTracker(flat, (300.0, 150.0))
