@@ -41,7 +41,12 @@ def test_quick_eval_writes_the_report_and_every_figure(quick_eval: tuple[int, di
         assert any(folder.glob("*_start.png")) and any(folder.glob("*_end.png"))
 
 
-_KNOWN: dict[str, str] = {}  # measured failures (issue #6 eval), kept visible: they pass when fixed
+# measured failures (issue #6 eval), kept visible: they pass (XPASS) when they do not happen
+_KNOWN: dict[str, str] = {
+    "panda-keyboard-box": "flaky, ~1 run in 5 (seed 0): the held box pivots about the finger axis "
+                          "during the lift and hides one fingertip marker, so the lift halts with "
+                          "feature_lost; the other runs pass every target at <= 1.5 px",
+}
 
 
 @pytest.mark.slow
