@@ -17,11 +17,9 @@ pytestmark = pytest.mark.slow
 N = int(os.environ.get("ATLAS_STARTS", "5"))
 
 
-@pytest.mark.xfail(reason="measured 12/20 pass on the true error (seeds 0-19; 19 converge, all 20 stay in the "
-                          "joint ranges, 19 keep the gripper in view): in seeds 1, 7, 10, 18 the approaching hand "
-                          "knocks the ball off its stand (true error 45-104 px during the hold while the service "
-                          "holds its anchored target); seeds 6, 11, 12 end at 3.3-6.9 px max over the 1 s hold; "
-                          "seed 15 loses the gripper. Needs a pre-grasp approach for Atlas.", strict=False)
+@pytest.mark.xfail(reason="measured 17/20 pass on the true error (seeds 0-19, with the pre-grasp click; all 20 "
+                          "stay in the joint ranges and keep the gripper in view): seeds 3 and 13 end at 6-17 px "
+                          "max over the 1 s hold, seed 5 halts qp_failed during the approach", strict=False)
 def test_random_starts_converge_in_view_within_the_joint_ranges(tmp_path: Path) -> None:
     results = random_starts(tmp_path, n=N)
     summary = random_starts_summary(results)
