@@ -28,8 +28,9 @@ from qpservo_clients.scenarios import Scenario, Step
 CLICK_NOISE_PX = 0.7
 """Standard deviation of a person's click [px] (clipped to 1.5 px)."""
 
-SELF_RESUMING_HALTS = ("stale_images", "stale_joint_state", "feature_lost")
-"""Halts the service leaves by itself when fresh input returns (INTERFACE.md section 3)."""
+SELF_RESUMING_HALTS = ("stale_images", "stale_joint_state", "feature_lost", "qp_failed")
+"""Halts the service leaves by itself when fresh input returns (INTERFACE.md section 3), or,
+for `qp_failed`, when the next frame's QP is solvable again (it brakes meanwhile)."""
 
 HALT_GIVE_UP_S = 1.0
 """A self-resuming halt that lasts this long [s of sim time] ends the target (a
