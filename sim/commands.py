@@ -7,18 +7,15 @@ joints, and name/value count mismatches.
 
 from __future__ import annotations
 
-import json
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any
 
 from qpservo.errors import InvalidInputError
+from qpservo.messages import GRIPPER_ACTIONS, MAX_JSON_BYTES, choice, decode_json, stamp_of
 
-MAX_COMMAND_BYTES = 65536
-"""Largest command payload accepted [bytes]."""
-
-GRIPPER_ACTIONS = ("open", "close")
+MAX_COMMAND_BYTES = MAX_JSON_BYTES
+"""Largest command payload accepted [bytes] (the one limit of `qpservo.messages`)."""
 
 
 @dataclass(frozen=True)
@@ -29,34 +26,6 @@ class JointCommand:
     frame_seq: int | None
     names: tuple[str, ...]
     values: tuple[float, ...]
-
-
-def decode_json(payload: bytes) -> dict[str, Any]:
-    """Parse a JSON object of at most `MAX_COMMAND_BYTES`."""
-    if len(payload) > MAX_COMMAND_BYTES:
-        raise InvalidInputError(
-            f"payload of {len(payload)} bytes exceeds the {MAX_COMMAND_BYTES}-byte limit"
-        )
-    try:
-        message = json.loads(payload)
-    except (UnicodeDecodeError, json.JSONDecodeError) as exc:
-        raise InvalidInputError(f"malformed JSON: {exc}") from exc
-    if not isinstance(message, dict):
-        raise InvalidInputError(f"expected a JSON object, got {type(message).__name__}")
-    return message
-
-
-def _number(message: dict[str, Any], key: str) -> float:
-    value = message[key]
-    if isinstance(value, bool) or not isinstance(value, int | float):
-        raise InvalidInputError(f"{key} must be a number, got {value!r}")
-    if not math.isfinite(value):
-        raise InvalidInputError(f"{key} must be finite, got {value}")
-    return float(value)
-
-
-def _stamp(message: dict[str, Any]) -> float:
-    return _number(message, "stamp") if "stamp" in message else 0.0
 
 
 def decode_joint_command(
@@ -92,14 +61,12 @@ def decode_joint_command(
     frame_seq = message.get("frame_seq")
     if frame_seq is not None and (isinstance(frame_seq, bool) or not isinstance(frame_seq, int)):
         raise InvalidInputError(f"frame_seq must be an integer, got {frame_seq!r}")
-    return JointCommand(_stamp(message), frame_seq, tuple(names), tuple(numbers))
+    return JointCommand(stamp_of(message), frame_seq, tuple(names), tuple(numbers))
 
 
 def decode_gripper_command(payload: bytes) -> str:
     """`{"stamp", "action": "open" | "close"}` -> the action."""
     message = decode_json(payload)
-    action = message.get("action")
-    if action not in GRIPPER_ACTIONS:
-        raise InvalidInputError(f"action must be one of {list(GRIPPER_ACTIONS)}, got {action!r}")
-    _stamp(message)
+    action = choice(message, "action", GRIPPER_ACTIONS, None)
+    stamp_of(message)
     return str(action)
