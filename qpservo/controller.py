@@ -22,6 +22,7 @@ the acceleration limit and hold until a new target. A missing fingertip brakes t
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from collections.abc import Sequence
@@ -352,7 +353,7 @@ class Controller:
         solve_us = (time.perf_counter() - t0) * 1e6
         if dq is None:
             command, status = self._brake(v_prev, StatusCode.QP_FAILED, error)
-            return command, _with_solve_time(status, solve_us, self.config.solver)
+            return command, dataclasses.replace(status, solve_us=solve_us, solver=self.config.solver)
         v = dq[self.robot.controlled_dofs] / self.dt_s
         active = self._active_limits(v, dq)
         return self._finish(v, v_prev, code, error, solve_us, active)
@@ -384,14 +385,10 @@ class Controller:
         for label, (lo, hi) in boxes:
             hit = (v <= lo + tol) | (v >= hi - tol)
             active += [f"{label}:{names[i]}" for i in np.flatnonzero(hit)]
-        G, h = self.fov_limit.compute_qp_inequalities(self.robot.configuration, self.dt_s)
-        assert G is not None and h is not None
-        if np.any(G @ dq >= h - tol * self.dt_s):
-            active.append("fov")
-        G, h = self.separation_limit.compute_qp_inequalities(self.robot.configuration, self.dt_s)
-        assert G is not None and h is not None
-        if np.any(G @ dq >= h - tol * self.dt_s):
-            active.append("separation")
+        for limit in (self.fov_limit, self.separation_limit):  # rows as built for this frame's QP
+            G, h = limit.last if limit.last is not None else (None, None)
+            if G is not None and h is not None and np.any(G @ dq >= h - tol * self.dt_s):
+                active.append(limit.name)
         return tuple(active)
 
     # ---------------------------------------------------------------- commands
@@ -445,10 +442,3 @@ class Controller:
             active_limits=active,
         )
         return command, status
-
-
-def _with_solve_time(status: ControllerStatus, solve_us: float, solver: str) -> ControllerStatus:
-    return ControllerStatus(
-        status.code, status.error, status.error_norm_px, status.initial_error_norm_px,
-        solve_us, solver, status.active_limits,
-    )

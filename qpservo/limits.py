@@ -90,6 +90,7 @@ class FieldOfViewLimit(mink.Limit):
     name = "fov"
 
     def __init__(self, view: StereoView, margin_px: float, gain: float) -> None:
+        self.last: mink.Constraint | None = None  # this frame's rows, read back for status
         self.view = view
         self.margin_px = margin_px
         self.gain = gain
@@ -106,7 +107,8 @@ class FieldOfViewLimit(mink.Limit):
                         max(self.gain * (hi[axis] - v.px[k, axis]), 0.0),
                         max(self.gain * (v.px[k, axis] - lo), 0.0),
                     ]
-        return mink.Constraint(G=np.array(G_rows), h=np.array(h_rows))
+        self.last = mink.Constraint(G=np.array(G_rows), h=np.array(h_rows))
+        return self.last
 
 
 class FingertipSeparationLimit(mink.Limit):
@@ -115,6 +117,7 @@ class FingertipSeparationLimit(mink.Limit):
     name = "separation"
 
     def __init__(self, view: StereoView, ratio: float, gain: float) -> None:
+        self.last: mink.Constraint | None = None  # this frame's rows, read back for status
         self.view = view
         self.ratio = ratio
         self.gain = gain
@@ -130,4 +133,5 @@ class FingertipSeparationLimit(mink.Limit):
             # d separation = (delta / |delta|)^T (J_a - J_b) dq  >=  -gain (separation - required)
             G_rows.append(-(delta / max(separation, 1e-9)) @ (v.J[0] - v.J[1]))
             h_rows.append(max(self.gain * (separation - required), 0.0))
-        return mink.Constraint(G=np.array(G_rows), h=np.array(h_rows))
+        self.last = mink.Constraint(G=np.array(G_rows), h=np.array(h_rows))
+        return self.last
