@@ -15,6 +15,8 @@ draws the walk's end point and the sway. Per image, over the frames after the cl
                  of their 3-D midpoint, ~1.5 px here)
     SSE          over `hold_s` after arrival: mean, std and max per image; the service's
                  own (measured) error too, which is what the paper's Table V reports
+    angle_error_deg  with an approach angle: |true in-image finger line - the angle
+                 drawn| over the hold [deg] (reported; the issue's thresholds are pixels)
     in_view      both fingertips' true projections inside both images on every frame
     joint margin min over frames and arm joints of the distance to the joint range [rad]
 
@@ -34,7 +36,7 @@ from typing import Any
 
 import numpy as np
 
-from qpservo_clients.report import write_report
+from qpservo_clients.report import per_camera_errors, write_report
 from qpservo_clients.scenarios import SCENARIOS, Scenario
 from qpservo_clients.scripted import RunRecord, run_scenario
 
@@ -176,7 +178,7 @@ def atlas_metrics(record: RunRecord, log: AtlasTruthLog, hold_s: float, q_min: n
     tcp = np.array([f["tcp"] for f in hold])
     err = np.linalg.norm(p_true - marker - offset, axis=2)
     held = [s for s in mine if t_arrival - 1e-9 <= s["frame_stamp"] <= t_arrival + hold_s + 1e-9]
-    measured = np.array([[np.hypot(*s["error"][0:2]), np.hypot(*s["error"][2:4])] for s in held])
+    measured = np.array([per_camera_errors(s["error"])[0] for s in held])
     out.update(
         reached=True,
         time_to_converge_s=t_arrival - t_click,
@@ -187,10 +189,21 @@ def atlas_metrics(record: RunRecord, log: AtlasTruthLog, hold_s: float, q_min: n
         error_tcp_px=_stats(np.linalg.norm(tcp - marker, axis=2)),
         measured_error_px=_stats(measured) if len(measured) else None,
     )
+    if target.step.angle_deg is not None:
+        out["angle_error_deg"] = _stats(np.abs(_finger_line_error_deg(np.array([f["tips"] for f in hold]),
+                                                                      target.step.angle_deg)))
     if "start_error_px" in out:
         out["error_pct_of_start"] = (100.0 * np.array(out["error_px"]["mean"])
                                      / np.array(out["start_error_px"])).tolist()
     return out
+
+
+def _finger_line_error_deg(tips_px: np.ndarray, target_deg: float) -> np.ndarray:
+    """In-image finger-line angle minus `target_deg`, modulo 180 in [-90, 90) [deg], of
+    true fingertip pixels `(frames, side, tip, uv)`."""
+    d = tips_px[:, :, 1] - tips_px[:, :, 0]
+    angle = np.degrees(np.arctan2(d[..., 1], d[..., 0]))
+    return np.asarray((angle - target_deg + 90.0) % 180.0 - 90.0)
 
 
 def check_atlas(metrics: dict[str, Any]) -> list[str]:
@@ -299,18 +312,20 @@ def report_section(results: list[dict[str, Any]], random: list[dict[str, Any]]) 
              "tracker-measured error on the real robot; ours both as the service measured it and from the sim "
              "truth (true fingertip midpoint vs the clicked point on the ball).", "", *table_v(results), "",
              "| trial | reached | time [s] | true SSE mean L / R [px] | true max L / R [px] | TCP max L / R [px] "
-             "| in view | joint margin [rad] | failures |", "|---|---|---|---|---|---|---|---|---|"]
+             "| angle max L / R [deg] | in view | joint margin [rad] | failures |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
     for r in [*results, *random]:
         m = r["atlas"]
         label = f"{'random start' if r['start_q'] else 'atlas-walk'} s{r['seed']}"
         if not m.get("reached"):
-            lines.append(f"| {label} | no | | | | | {m.get('in_view')} | {m.get('joint_margin_rad')} "
+            lines.append(f"| {label} | no | | | | | | {m.get('in_view')} | {m.get('joint_margin_rad')} "
                          f"| {'; '.join(r['failures'])} |")
             continue
-        e, tcp = m["error_px"], m["error_tcp_px"]
+        e, tcp, angle = m["error_px"], m["error_tcp_px"], m.get("angle_error_deg")
+        angle_max = f"{angle['max'][0]:.1f} / {angle['max'][1]:.1f}" if angle else "-"
         lines.append(f"| {label} | yes | {m['time_to_converge_s']:.2f} | {e['mean'][0]:.2f} / {e['mean'][1]:.2f} "
                      f"| {e['max'][0]:.2f} / {e['max'][1]:.2f} | {tcp['max'][0]:.2f} / {tcp['max'][1]:.2f} "
-                     f"| {m['in_view']} | {m['joint_margin_rad']:.3f} | {'; '.join(r['failures'])} |")
+                     f"| {angle_max} | {m['in_view']} | {m['joint_margin_rad']:.3f} | {'; '.join(r['failures'])} |")
     if random:
         lines += ["", f"Random starts (arm uniform within +/- {START_SPREAD_RAD.tolist()} rad of the scene's, "
                   f"walk end and sway from the seed): {random_starts_summary(random)}", ""]

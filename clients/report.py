@@ -28,7 +28,7 @@ from qpservo_clients.scripted import RunRecord, Snapshot, TargetRecord
 REACHED_STATES = ("converged", "grasping")
 
 
-def _per_camera(error: list[float]) -> tuple[list[float], list[float | None]]:
+def per_camera_errors(error: list[float]) -> tuple[list[float], list[float | None]]:
     """Point error norms [px] and angle errors [deg] (None without angles) per camera."""
     per = 3 if len(error) == 6 else 2
     norms = [math.hypot(error[i * per], error[i * per + 1]) for i in range(2)]
@@ -44,8 +44,8 @@ def target_metrics(record: RunRecord, target: TargetRecord) -> dict[str, Any]:
                               "click_right": target.right_px, "reached": False}
     if not mine:
         return result
-    start_norms, start_angles = _per_camera(mine[0]["error"])
-    final_norms, final_angles = _per_camera(mine[-1]["error"])
+    start_norms, start_angles = per_camera_errors(mine[0]["error"])
+    final_norms, final_angles = per_camera_errors(mine[-1]["error"])
     reached = [s for s in mine if s.get("state") in REACHED_STATES]
     t0 = mine[0].get("frame_stamp") or 0.0
     result.update(

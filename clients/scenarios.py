@@ -58,6 +58,13 @@ finger hits the object (ball-3's ball, the pitcher's rim) before the hand is ove
 ATLAS_PRE_GRASP_M = 0.06
 """Atlas's pre-grasp: a click this far above the ball first [m]."""
 
+ATLAS_FINGER_LINE_DEG = 145.0
+"""Atlas's approach angle, drawn in both head images: the finger line of the scene's reach
+posture (about 20 degrees above the horizontal, across the ball as the head sees it), so the
+open hand comes down around the ball. Without it, random starts whose finger line lay near
+the image horizontal (165-172 degrees) swept the ball with the unmarked finger B on the way
+down (31 mm, measured) and ended 6-18 px off it."""
+
 
 def _pick_and_lift(obj: str, lift_m: float) -> tuple[Step, ...]:
     return (
@@ -104,7 +111,8 @@ SCENARIOS: dict[str, Scenario] = {
         "atlas-walk", "atlas", "atlas-walk",
         # a pre-grasp click above the ball first: straight from a random start, the hand can
         # sweep the ball off its stand
-        (Step("ball", lift_m=ATLAS_PRE_GRASP_M, label="approach"), Step("ball", label="reach")), "Table V",
+        (Step("ball", angle_deg=ATLAS_FINGER_LINE_DEG, lift_m=ATLAS_PRE_GRASP_M, label="approach"),
+         Step("ball", angle_deg=ATLAS_FINGER_LINE_DEG, label="reach")), "Table V",
         wait_for_phase="standing", settle_s=0.5, hold_s=1.0,
     ),
 }

@@ -103,10 +103,16 @@ class ServoService:
         self.cameras: dict[str, PinholeCamera] = {}
         detector = detector_params(spec.extra.get("perception"))  # robot TOML [perception]
         self.trackers = {s: GripperTracker(detector) for s in SIDES}
-        self.target_follower: TargetFollower | None = None
+        self.followers: dict[str, TargetFollower | None] = {}
+        """With `track_target`: one per target not yet done (active, queued, or the reached one
+        still tracked), by id, each following its click from the frame it was made on (None:
+        the click has no texture to follow and stays fixed)."""
+        self._last_pixels: tuple[np.ndarray, np.ndarray] | None = None
         self.state: State = State.FAULT
         self.reason: str | None = "no_camera_info"
         self.last_status: ControllerStatus | None = None
+        self.target_px: list[list[float]] | None = None
+        """The target's current pixel in each image (the click, or where it was followed to)."""
         self.frame_seq: int | None = None
         self.frame_stamp: float | None = None
         self.latency_ms = math.nan
@@ -309,11 +315,25 @@ class ServoService:
         _stereo_target(request)  # validate before anything changes
         if self.mission.submit(request):
             self._activate(request)
+        self._start_following(request)
+
+    def _start_following(self, request: TargetRequest) -> None:
+        """Follow a new target from the newest frame (the one the user clicked on), so a
+        queued target is where the click meant when its turn comes, however the cameras moved."""
+        self.followers.pop(request.id, None)
+        if not self.config.service.track_target or self._last_pixels is None or self.controller is None:
+            return  # no frame yet: started on the first one
+        try:
+            follower = TargetFollower(self.robot, self.controller.cameras, self._last_pixels,
+                                      [request.left_px, request.right_px], TRACK_CLEAN_SCORE)
+        except InvalidInputError:
+            follower = None  # too close to the border or no texture to track: the click stays fixed
+        self.followers[request.id] = follower
 
     def _activate(self, request: TargetRequest) -> None:
-        """Make `request` the controller's target (and start following it in the images)."""
-        self.target_follower = None
+        """Make `request` the controller's target."""
         self.last_status = None  # no error is reported for it before its first frame
+        self.target_px = [list(request.left_px), list(request.right_px)]
         if self.controller is not None:
             self.controller.set_target(_stereo_target(request))
 
@@ -353,7 +373,7 @@ class ServoService:
             self._publish_command(self.controller.brake(), left.seq, arrival_s)
             return
         detections = {s: self.trackers[s].update(img.pixels) for s, img in zip(SIDES, (left, right), strict=True)}
-        self._follow_target((left, right), list(detections.values()), joint_state)
+        self._follow_targets((left, right), list(detections.values()), joint_state)
         observation = Observation(
             joint_state.names, joint_state.position, joint_state.velocity,
             tuple(d.fingertips_px if d.found else None for d in detections.values()),  # type: ignore[arg-type]
@@ -361,27 +381,32 @@ class ServoService:
         command = self._decide(observation, now)
         self._publish_command(command, left.seq, arrival_s)
 
-    def _follow_target(self, images: tuple[Image, Image], detections: list[GripperDetection],
-                       joint_state: JointState) -> None:
-        """With `track_target`, move the controller's target with the clicked patch
-        (`TargetFollower`: matched while the gripper is away, anchored when it covers it)."""
-        request = self.mission.active
-        if request is None and self.config.controller.after_convergence == "track":
-            request = self.mission.reached
-        if not self.config.service.track_target or request is None or self.controller is None:
+    def _follow_targets(self, images: tuple[Image, Image], detections: list[GripperDetection],
+                        joint_state: JointState) -> None:
+        """With `track_target`, move every pending target with its clicked patch
+        (`TargetFollower`: matched while the gripper is away, anchored when it covers it),
+        and the controller's with the active one (or the reached one it keeps tracking)."""
+        mission = self.mission
+        current = mission.active
+        if current is None and self.config.controller.after_convergence == "track":
+            current = mission.reached
+        pending = {r.id: r for r in (*mission.queue, current) if r is not None}
+        for done in set(self.followers) - set(pending):
+            del self.followers[done]
+        new = [r for r in pending.values() if r.id not in self.followers]
+        self._last_pixels = (images[0].pixels, images[1].pixels)
+        if not self.config.service.track_target or self.controller is None:
             return
-        pixels = [image.pixels for image in images]
+        for request in new:  # submitted before any frame
+            self._start_following(request)
         self.robot.set_joint_positions(joint_state.names, joint_state.position)
-        if self.target_follower is None:
-            try:
-                self.target_follower = TargetFollower(self.robot, self.controller.cameras, pixels,
-                                                      [request.left_px, request.right_px], TRACK_CLEAN_SCORE)
-            except InvalidInputError:
-                return  # too close to the border to track: keep the click
-        tracked = self.target_follower.update(pixels, detections)
-        if tracked is not None and self.controller.target is not None:
-            self.controller.retarget((float(tracked[0][0]), float(tracked[0][1])),
-                                     (float(tracked[1][0]), float(tracked[1][1])))
+        for target_id, follower in self.followers.items():
+            tracked = follower.update(self._last_pixels, detections) if follower is not None else None
+            if tracked is not None and current is not None and target_id == current.id \
+                    and self.controller.target is not None:
+                self.target_px = [[float(p[0]), float(p[1])] for p in tracked]
+                self.controller.retarget((float(tracked[0][0]), float(tracked[0][1])),
+                                         (float(tracked[1][0]), float(tracked[1][1])))
 
     def _decide(self, observation: Observation, now: float) -> Command:
         """Run the controller and turn its status into the service state."""
@@ -475,6 +500,7 @@ class ServoService:
             "queue": len(self.mission.queue),
             "error": error,
             "error_norm_px": status.error_norm_px if status else 0.0,
+            "target_px": self.target_px if status else None,
             "initial_error_norm_px": status.initial_error_norm_px if status else 0.0,
             "frame_seq": self.frame_seq,
             "frame_stamp": self.frame_stamp,

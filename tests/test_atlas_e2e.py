@@ -28,6 +28,7 @@ def test_atlas_converges_after_the_walk_within_3px_despite_the_sway(trial: dict)
     assert m["hold_s"] >= 0.9  # the body keeps swaying while the arm follows the ball
     assert np.all(np.array(m["error_at_arrival_px"]) <= MAX_SSE_PX), m["error_at_arrival_px"]
     assert np.all(np.array(m["error_px"]["max"]) <= MAX_SSE_PX), m["error_px"]
+    assert max(m["angle_error_deg"]["max"]) <= 2.0, m["angle_error_deg"]  # the finger line drawn with the click
     assert trial["passed"], trial["failures"]
 
 

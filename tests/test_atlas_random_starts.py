@@ -17,10 +17,6 @@ pytestmark = pytest.mark.slow
 N = int(os.environ.get("ATLAS_STARTS", "5"))
 
 
-@pytest.mark.xfail(reason="measured 18/20 pass on the true error (seeds 0-19, with the pre-grasp click; all 20 "
-                          "stay in the joint ranges and keep the gripper in view): seeds 3 and 13 end at 6-18 px "
-                          "max over the 1 s hold while the service's own error is ~1.5 px (its target drifted off "
-                          "the ball before arrival)", strict=False)
 def test_random_starts_converge_in_view_within_the_joint_ranges(tmp_path: Path) -> None:
     results = random_starts(tmp_path, n=N)
     summary = random_starts_summary(results)

@@ -231,3 +231,5 @@ def test_hostile_input_is_rejected_one_error_each_and_service_keeps_working() ->
             target_id = client.send_target(marker["left"], marker["right"])
             final = client.wait_until(lambda s: s["target_id"] == target_id and s["state"] == "converged", 60)
             assert final["error_norm_px"] <= 2.0 * math.sqrt(2)
+            # the Panda's cameras are fixed: the target stays where it was clicked
+            assert np.allclose(final["target_px"], [marker["left"], marker["right"]])

@@ -1,6 +1,9 @@
 """The target: the clicked pixel, optionally tracked by normalised cross-correlation.
 
-A square template of side `2 half_size_px + 1` is cut around the click. Each frame
+A square template of side `2 half_size_px + 1` is cut around the click. Template and
+search window are smoothed first (Gaussian, `blur_sigma_px`): a fine texture (a 1 px
+ink line) moved by a fraction of a pixel changes its pixels wholesale, and without the
+blur the score of the right placement drops from 1.0 to 0.8 after a 0.5 px move. Each frame
 `cv2.matchTemplate(TM_CCOEFF_NORMED)` scores every placement in a window of
 `search_radius_px` around the last position; the best score `s` in [-1, 1] is the
 confidence and the peak is refined to sub-pixel by a parabola through its
@@ -59,6 +62,7 @@ class TargetTracker:
         image: the image the click was made in (rgb8 or mono8).
         click_px: (u, v) of the click [px], inside the image.
         half_size_px: template half-size [px].
+        blur_sigma_px: Gaussian smoothing of template and window before matching [px] (0: none).
         search_radius_px: largest motion between frames [px].
         min_score: NCC below which the target is lost.
         clean_score: if given, NCC below which the target holds its last clean position
@@ -71,7 +75,7 @@ class TargetTracker:
     def __init__(
         self, image: np.ndarray, click_px: tuple[float, float] | np.ndarray,
         half_size_px: int = 12, search_radius_px: int = 40, min_score: float = 0.7,
-        clean_score: float | None = None,
+        clean_score: float | None = None, blur_sigma_px: float = 1.0,
     ) -> None:
         image = validate_image(image)
         click = np.asarray(click_px, dtype=float)
@@ -81,10 +85,10 @@ class TargetTracker:
         h = int(half_size_px)
         if clean_score is not None and not min_score <= clean_score < 1.0:
             raise InvalidInputError(f"need min_score <= clean_score < 1, got {min_score}, {clean_score}")
-        if h < 2 or search_radius_px < 1 or not 0.0 < min_score < 1.0:
+        if h < 2 or search_radius_px < 1 or not 0.0 < min_score < 1.0 or not 0.0 <= blur_sigma_px <= h / 2:
             raise InvalidInputError(
-                "need half_size_px >= 2, search_radius_px >= 1 and 0 < min_score < 1, got "
-                f"{half_size_px}, {search_radius_px}, {min_score}"
+                "need half_size_px >= 2, search_radius_px >= 1, 0 < min_score < 1 and 0 <= blur_sigma_px <= "
+                f"half_size_px / 2, got {half_size_px}, {search_radius_px}, {min_score}, {blur_sigma_px}"
             )
         ui, vi = round(click[0]), round(click[1])
         if not (h <= ui < W - h and h <= vi < H - h):
@@ -94,7 +98,8 @@ class TargetTracker:
             )
         self.half_size_px, self.search_radius_px, self.min_score = h, int(search_radius_px), min_score
         self.clean_score = clean_score
-        self.template = luminance(image)[vi - h : vi + h + 1, ui - h : ui + h + 1].copy()
+        self.blur_sigma_px = float(blur_sigma_px)
+        self.template = self._smoothed(luminance(image), ui - h, vi - h, ui + h + 1, vi + h + 1)
         if float(np.std(self.template)) < MIN_TEMPLATE_STD:
             raise InvalidInputError(
                 f"the clicked patch at ({click[0]:.1f}, {click[1]:.1f}) has no texture to track "
@@ -118,12 +123,11 @@ class TargetTracker:
             u1, v1 = min(c[0] + r + h + 1, W), min(c[1] + r + h + 1, H)
         else:
             u0, v0, u1, v1 = 0, 0, W, H
-        window = gray[v0:v1, u0:u1]
-        if window.shape[0] <= 2 * h or window.shape[1] <= 2 * h:
+        if v1 - v0 <= 2 * h or u1 - u0 <= 2 * h:
             obs = TargetObservation(False, self.last.px, -1.0, "target window left the image")
             self.last = obs
             return obs
-        scores = cv2.matchTemplate(window, self.template, cv2.TM_CCOEFF_NORMED)
+        scores = cv2.matchTemplate(self._smoothed(gray, u0, v0, u1, v1), self.template, cv2.TM_CCOEFF_NORMED)
         _, best, _, (bx, by) = cv2.minMaxLoc(scores)
         threshold = self.min_score if self.clean_score is None else self.clean_score
         if not best >= threshold:
@@ -140,3 +144,15 @@ class TargetTracker:
         obs = TargetObservation(True, px, float(best))
         self.last = obs
         return obs
+
+    def _smoothed(self, gray: np.ndarray, u0: int, v0: int, u1: int, v1: int) -> np.ndarray:
+        """`gray[v0:v1, u0:u1]` after the Gaussian blur, computed with its surroundings (no
+        border effect inside the image)."""
+        if self.blur_sigma_px == 0.0:
+            return gray[v0:v1, u0:u1].copy()
+        m = int(np.ceil(3.0 * self.blur_sigma_px))
+        H, W = gray.shape
+        a, b = max(u0 - m, 0), max(v0 - m, 0)
+        region = gray[b : min(v1 + m, H), a : min(u1 + m, W)].astype(np.float32)
+        blurred = cv2.GaussianBlur(region, (2 * m + 1, 2 * m + 1), self.blur_sigma_px)
+        return blurred[v0 - b : v1 - b, u0 - a : u1 - a]
