@@ -223,7 +223,7 @@ def check_atlas(metrics: dict[str, Any]) -> list[str]:
 
 def run_atlas_trial(seed: int, out_dir: Path, random_start: bool = False, scenario: Scenario | None = None,
                     progress: Callable[[dict[str, Any]], None] | None = None,
-                    timeout_s: float = 240.0) -> dict[str, Any]:
+                    timeout_s: float = 240.0, lockstep: bool = True) -> dict[str, Any]:
     """One trial (walk end and sway from `seed`; click noise from `seed`); writes `out_dir`
     (a `report.write_report` folder plus `atlas.json`) and returns its summary."""
     from qpservo_sim.world import World
@@ -238,7 +238,7 @@ def run_atlas_trial(seed: int, out_dir: Path, random_start: bool = False, scenar
     width, height = world.camera_models()[0].width, world.camera_models()[0].height
     world.close()
     log = AtlasTruthLog()
-    record = run_scenario(scenario, seed=seed, timeout_s=timeout_s, log_dir=out_dir / "logs",
+    record = run_scenario(scenario, seed=seed, timeout_s=timeout_s, lockstep=lockstep, log_dir=out_dir / "logs",
                           progress=progress, on_truth=log)
     summary = write_report(record, out_dir)
     metrics = atlas_metrics(record, log, scenario.hold_s, q_min, q_max, width, height)

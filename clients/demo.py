@@ -14,6 +14,7 @@ from typing import Any
 
 from tqdm import tqdm
 
+from qpservo_clients.atlas_eval import report_section, run_atlas_trial
 from qpservo_clients.report import TABLE_HEADER, table_rows, write_report
 from qpservo_clients.scenarios import SCENARIOS
 from qpservo_clients.scripted import run_scenario
@@ -40,6 +41,18 @@ def run(args: argparse.Namespace) -> int:
                                 f"|e| = {status.get('error_norm_px', 0.0):6.1f} px", refresh=False)
         bar.update(0)
 
+    if scenario.robot == "atlas":  # Table V: the error over the hold, measured and true
+        trial = run_atlas_trial(args.seed, out, scenario=scenario, progress=progress, timeout_s=args.timeout,
+                                lockstep=not args.realtime)
+        bar.close()
+        section = report_section([trial], [])
+        with (out / "report.md").open("a") as report:
+            report.write("\n" + "\n".join(section) + "\n")
+        print("\n".join(section[2:]))
+        print(f"report: {out / 'report.md'}")
+        if not trial["passed"]:
+            print(f"demo did not succeed: {'; '.join(trial['failures'])}", file=sys.stderr)
+        return 0 if trial["passed"] else 1
     record = run_scenario(scenario, seed=args.seed, timeout_s=args.timeout, lockstep=not args.realtime,
                           log_dir=out / "logs", progress=progress)
     bar.close()

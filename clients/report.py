@@ -21,8 +21,9 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
-from qpservo.perception.gripper import detect_gripper
+from qpservo.perception.gripper import detect_gripper, detector_params
 from qpservo.perception.overlay import draw_stereo, save_png
+from qpservo.robot import RobotSpec
 from qpservo_clients.scripted import RunRecord, Snapshot, TargetRecord
 
 REACHED_STATES = ("converged", "grasping")
@@ -112,11 +113,17 @@ def plot_error_over_time(record: RunRecord, path: Path) -> None:
     plt.close(fig)
 
 
-def draw_snapshot(snapshot: Snapshot, target: TargetRecord, path: Path) -> None:
-    """Both views with the detected gripper, the clicked target and the error vector."""
+def draw_snapshot(record: RunRecord, snapshot: Snapshot, target: TargetRecord, path: Path) -> None:
+    """Both views with the detected gripper (the robot's detector settings), the target
+    and the error vector. The target is where the service had it on that frame (status
+    `target_px`: it follows the click when the cameras move), else the click."""
+    params = detector_params(RobotSpec.load(record.scenario.robot).extra.get("perception"))
     images = (snapshot.left, snapshot.right)
-    detections = (detect_gripper(snapshot.left), detect_gripper(snapshot.right))
-    save_png(str(path), draw_stereo(images, detections, (np.array(target.left_px), np.array(target.right_px))))
+    detections = (detect_gripper(snapshot.left, params=params), detect_gripper(snapshot.right, params=params))
+    seen = [s for s in record.statuses if s.get("target_id") == target.id and s.get("target_px")
+            and s.get("frame_seq") is not None and s["frame_seq"] <= snapshot.seq]
+    left, right = seen[-1]["target_px"] if seen else (target.left_px, target.right_px)
+    save_png(str(path), draw_stereo(images, detections, (np.array(left), np.array(right))))
 
 
 def table_rows(summary: dict[str, Any]) -> list[str]:
@@ -152,7 +159,7 @@ def write_report(record: RunRecord, out_dir: Path) -> dict[str, Any]:
         for moment, snapshot in (("start", target.start), ("end", target.end)):
             if snapshot is not None:
                 name = f"{target.id}_{moment}.png"
-                draw_snapshot(snapshot, target, out_dir / name)
+                draw_snapshot(record, snapshot, target, out_dir / name)
                 figures.append(name)
     lift = summary["lift"]
     lines = [

@@ -58,9 +58,10 @@ def draw_view(
                             tipLength=min(0.3, 12.0 / max(float(np.linalg.norm(e)), 1.0)))
             lines.append(f"e = p* - g* = ({e[0]:+.1f}, {e[1]:+.1f}) px, |e| = "
                          f"{np.linalg.norm(e):.1f} px")
-    for k, text in enumerate(lines):
+    for k, text in enumerate(lines):  # white on a dark box (a thick outline drifts: Hershey advances grow with it)
         y = 20 + 18 * k
-        cv2.putText(out, text, (8, y), cv2.FONT_HERSHEY_SIMPLEX, 0.45, (0, 0, 0), 3, cv2.LINE_AA)
+        (w, h), base = cv2.getTextSize(text, cv2.FONT_HERSHEY_SIMPLEX, 0.45, 1)
+        cv2.rectangle(out, (5, y - h - 3), (11 + w, y + base), (0, 0, 0), -1)
         cv2.putText(out, text, (8, y), cv2.FONT_HERSHEY_SIMPLEX, 0.45, WHITE, 1, cv2.LINE_AA)
     return out
 
