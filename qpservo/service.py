@@ -409,13 +409,16 @@ class ServoService:
                                          (float(tracked[1][0]), float(tracked[1][1])))
 
     def _decide(self, observation: Observation, now: float) -> Command:
-        """Run the controller and turn its status into the service state."""
+        """Run the controller and turn its status into the service state. Gripper actions
+        are timed on the frames' stamps (the robot's clock), not the service's: the
+        fingers settle in robot time, however fast a lockstep sim runs."""
         assert self.controller is not None
         mission = self.mission
+        stamp_s = self.frame_stamp if self.frame_stamp is not None else now
         if mission.grasp is not None:
             fingers_still = self._fingers_still(observation)
             s = self.config.service
-            if mission.update_grasp(now, fingers_still, s.grasp_settle_s, s.grasp_timeout_s) and mission.active:
+            if mission.update_grasp(stamp_s, fingers_still, s.grasp_settle_s, s.grasp_timeout_s) and mission.active:
                 self._activate(mission.active)
         if mission.stopped:
             self.state, self.reason = State.HALTED, "stopped"
@@ -438,7 +441,7 @@ class ServoService:
         if status.code is StatusCode.CONVERGED:
             self.state, self.reason = State.CONVERGED, None
             self._publish_status(now, force=True)  # every client sees each arrival
-            action = mission.arrive(now)
+            action = mission.arrive(stamp_s)
             if action is not None:
                 self._gripper_pub.put(encode_gripper(now, action))
                 self.state, self.reason = State.GRASPING, None

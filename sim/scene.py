@@ -44,7 +44,8 @@ class RobotInfo:
         velocity_limits_rad_s: |qdot| bound per controlled joint [rad/s].
         gripper_joints: finger joints (reported in joint_state).
         gripper_actuator: actuator of the gripper; ctrl `gripper_open_m` / `gripper_closed_m`
-            ("" if the robot has none).
+            ("" if the robot has none), moved toward at `gripper_speed_per_s` (the
+            hand's closing speed, in the actuator's unit per second).
         tcp_site, fingertip_sites: evaluation sites.
     """
 
@@ -56,6 +57,7 @@ class RobotInfo:
     gripper_actuator: str
     gripper_open_m: float
     gripper_closed_m: float
+    gripper_speed_per_s: float
     tcp_site: str
     fingertip_sites: tuple[str, ...]
 
@@ -273,9 +275,21 @@ def _load_robot(section: dict[str, Any]) -> RobotInfo:
         # prismatic fingers give metres, hinge fingers (Atlas) radians
         gripper_open_m=float(desc.get("gripper_open_m", desc.get("gripper_open_rad", 0.0))),
         gripper_closed_m=float(desc.get("gripper_closed_m", desc.get("gripper_closed_rad", 0.0))),
+        gripper_speed_per_s=_positive(toml_file, desc, ("gripper_speed_m_s", "gripper_speed_rad_s")),
         tcp_site=str(desc["tcp_site"]),
         fingertip_sites=tuple(desc.get("fingertip_sites", ())),
     )
+
+
+def _positive(toml_file: Path, desc: dict[str, Any], keys: tuple[str, ...]) -> float:
+    """The first of `keys` in `desc`, a positive number (raises when none is)."""
+    for key in keys:
+        if key in desc:
+            value = desc[key]
+            if isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value) and value > 0:
+                return float(value)
+            raise InvalidConfigError(f"{toml_file}: {key} must be a positive number, got {value!r}")
+    raise InvalidConfigError(f"{toml_file}: needs one of {list(keys)}")
 
 
 def _parse(data: dict[str, Any], path: Path) -> Scene:

@@ -95,6 +95,7 @@ class World:
         self._kv_over_kp = -self.model.actuator_biasprm[self._arm_act, 2] / kp
         self._gripper_act = (self._actuator_id(robot.gripper_actuator)
                              if robot.gripper_actuator else None)
+        self._gripper_target: float | None = None
         for cam in STEREO:
             if mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_CAMERA, cam) < 0:
                 raise RobotModelError(f"scene {self.scene.name} needs cameras {STEREO}")
@@ -152,7 +153,7 @@ class World:
             q0[i] = self.scene.start_q.get(name, q0[i])
         self.set_arm_q(q0)
         if self._gripper_act is not None:
-            self.set_gripper(self.scene.start_gripper)
+            self.set_gripper(self.scene.start_gripper, at_once=True)
         robot = self.scene.robot
         closed = self.scene.start_gripper == "close"
         opening = robot.gripper_closed_m if closed else robot.gripper_open_m
@@ -246,15 +247,26 @@ class World:
         self._qddot_cmd = self._order(names, qddot_rad_s2, "acceleration")
         self._qddot_left_s = math.inf if duration_s is None else float(duration_s)
 
-    def set_gripper(self, action: str) -> None:
-        """`open` or `close` the gripper (a position servo on the finger opening)."""
+    def set_gripper(self, action: str, at_once: bool = False) -> None:
+        """`open` or `close` the gripper: a position servo on the finger opening whose
+        set-point moves at the hand's speed (`gripper_speed_per_s`; `at_once`: jumps)."""
         robot = self.scene.robot
         targets = {"open": robot.gripper_open_m, "close": robot.gripper_closed_m}
         if action not in targets:
             raise InvalidInputError(f"gripper action must be 'open' or 'close', got {action!r}")
         if self._gripper_act is None:
             raise InvalidInputError(f"scene {self.scene.name} has no gripper actuator")
-        self.data.ctrl[self._gripper_act] = targets[action]
+        self._gripper_target = targets[action]
+        if at_once:
+            self.data.ctrl[self._gripper_act] = self._gripper_target
+
+    def _move_gripper(self, dt_s: float) -> None:
+        """Move the gripper set-point toward its target by at most `speed dt`."""
+        if self._gripper_act is None or self._gripper_target is None:
+            return
+        ctrl = float(self.data.ctrl[self._gripper_act])
+        step = self.scene.robot.gripper_speed_per_s * dt_s
+        self.data.ctrl[self._gripper_act] = ctrl + float(np.clip(self._gripper_target - ctrl, -step, step))
 
     def step_frame(self, dt_s: float) -> None:
         """Advance the physics by `dt_s` (rounded to whole physics steps, at least one)."""
@@ -270,6 +282,7 @@ class World:
             qdot_ref = (q_ref - self._q_ref) / dt
             self._q_ref = q_ref
             self.data.ctrl[self._arm_act] = q_ref + self._kv_over_kp * qdot_ref
+            self._move_gripper(dt)
             self._apply_motion(self.time_s)
             mujoco.mj_step(self.model, self.data)
         if self.motion is not None:

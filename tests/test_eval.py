@@ -41,19 +41,8 @@ def test_quick_eval_writes_the_report_and_every_figure(quick_eval: tuple[int, di
         assert any(folder.glob("*_start.png")) and any(folder.glob("*_end.png"))
 
 
-# measured failures (issue #6 eval), kept visible: they pass (XPASS) when they do not happen
-_KNOWN: dict[str, str] = {
-    "panda-keyboard-box": "flaky, ~1 run in 5 (seed 0): the held box pivots about the finger axis "
-                          "during the lift and hides one fingertip marker, so the lift halts with "
-                          "feature_lost; the other runs pass every target at <= 1.5 px",
-}
-
-
 @pytest.mark.slow
-@pytest.mark.parametrize("scenario", [
-    pytest.param(name, marks=pytest.mark.xfail(reason=_KNOWN[name], strict=False)) if name in _KNOWN else name
-    for name in PAPER_SCENARIOS
-])
+@pytest.mark.parametrize("scenario", PAPER_SCENARIOS)
 def test_every_paper_trial_meets_the_thresholds(quick_eval: tuple[int, dict[str, Any], Path], scenario: str) -> None:
     _, results, _ = quick_eval
     trials = [t for t in results["trials"] if t["scenario"] == scenario]

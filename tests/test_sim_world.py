@@ -91,10 +91,14 @@ def test_acceleration_integrates_into_velocity(world: World) -> None:
     assert abs(world.joint_state()["velocity"][0]) < 0.01
 
 
-def test_gripper_opens_and_closes(world: World) -> None:
+def test_gripper_closes_at_the_hands_speed(world: World) -> None:
     world.reset()
     world.set_gripper("close")
-    world.step_frame(0.5)
+    world.step_frame(0.4)  # 0.04 m at 0.05 m/s takes 0.8 s (Franka Hand), not a slam
+    state = world.joint_state()
+    assert min(state["position"][7:]) > 0.015
+    assert max(map(abs, state["velocity"][7:])) <= 0.055
+    world.step_frame(0.6)
     assert max(world.joint_state()["position"][7:]) < 0.002
     with pytest.raises(InvalidInputError, match="open"):
         world.set_gripper("squeeze")
