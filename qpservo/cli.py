@@ -1,10 +1,10 @@
 """The one `qpservo` command line.
 
-Each subcommand lives in its own module exposing `HELP: str`,
-`add_arguments(parser)` and `run(args) -> int` (or names such an object in a module,
-`module:NAME`); this file only lists them and
-dispatches, importing a module when its subcommand runs. It is the composition
-root, the one place allowed to reach the sim and the clients.
+Each subcommand lives in its own module exposing `HELP: str`, `add_arguments(parser)`
+and `run(args) -> int` (or names such an object in a module, `module:NAME`); this file
+only lists them and dispatches, importing only the module of the subcommand that runs
+(all of them for `qpservo --help`). It is the composition root, the one place allowed
+to reach the sim and the clients.
 """
 
 from __future__ import annotations
@@ -42,14 +42,17 @@ def _load(target: str) -> Any:
     return getattr(module, attribute) if attribute else module
 
 
-def build_parser() -> argparse.ArgumentParser:
-    """The argparse tree of every subcommand (imports each module for its options)."""
+def build_parser(only: str | None = None) -> argparse.ArgumentParser:
+    """The argparse tree of every subcommand, or of subcommand `only` (imports each
+    module it holds for its options: `qpservo serve` need not import the plots)."""
     parser = argparse.ArgumentParser(
         prog="qpservo",
         description="QP-constrained stereo image-based visual servoing over Zenoh.",
     )
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
     for name, module_name in SUBCOMMANDS.items():
+        if only is not None and name != only:
+            continue
         module = _load(module_name)
         p = sub.add_parser(name, help=module.HELP, description=module.HELP)
         module.add_arguments(p)
@@ -59,7 +62,8 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     """Parse `argv`, run the subcommand, turn `QPServoError` into a clear message."""
-    parser = build_parser()
+    argv = sys.argv[1:] if argv is None else argv
+    parser = build_parser(argv[0] if argv and argv[0] in SUBCOMMANDS else None)
     args = parser.parse_args(argv)
     try:
         return int(args._module.run(args))
