@@ -116,6 +116,10 @@ class ServoService:
         self.frame_seq: int | None = None
         self.frame_stamp: float | None = None
         self.latency_ms = math.nan
+        self.stages_ms: dict[str, float] = {}
+        """Where the last servoed frame's latency went [ms]: `wait` (arrival of the pair to the
+        worker taking it), `perception` (gripper and target), `control` (the QP step),
+        `publish` (the commands onto Zenoh)."""
         self._filter: deque[JointState] = deque(maxlen=config.service.joint_filter_frames)
         self._joint_state: JointState | None = None
         self._joint_state_s = -math.inf
@@ -378,8 +382,12 @@ class ServoService:
             joint_state.names, joint_state.position, joint_state.velocity,
             tuple(d.fingertips_px if d.found else None for d in detections.values()),  # type: ignore[arg-type]
         )
+        perceived = time.monotonic()
         command = self._decide(observation, now)
-        self._publish_command(command, left.seq, arrival_s)
+        decided = time.monotonic()
+        published = self._publish_command(command, left.seq, arrival_s)
+        self.stages_ms = {"wait": (now - arrival_s) * 1e3, "perception": (perceived - now) * 1e3,
+                          "control": (decided - perceived) * 1e3, "publish": (published - decided) * 1e3}
 
     def _follow_targets(self, images: tuple[Image, Image], detections: list[GripperDetection],
                         joint_state: JointState) -> None:
@@ -478,13 +486,16 @@ class ServoService:
         return Command(self.spec.controlled_joints, np.zeros(n), np.zeros(n))
 
     # ----------------------------------------------------------------- publishing
-    def _publish_command(self, command: Command, frame_seq: int | None, arrival_s: float | None = None) -> None:
+    def _publish_command(self, command: Command, frame_seq: int | None, arrival_s: float | None = None) -> float:
+        """Put the command on every configured key; returns when it was done [s, monotonic]."""
         now = time.monotonic()
         values = {"velocity": command.velocity_rad_s, "acceleration": command.acceleration_rad_s2}
         for field_name, publisher in self._command_pubs.items():
             publisher.put(encode_joint_command(now, frame_seq, command.joint_names, values[field_name], field_name))
+        done = time.monotonic()
         if arrival_s is not None:
-            self.latency_ms = (time.monotonic() - arrival_s) * 1e3
+            self.latency_ms = (done - arrival_s) * 1e3
+        return done
 
     def _publish_error(self, key: str, reason: str) -> None:
         self._error_pub.put(encode_error(time.time(), key, reason))
@@ -508,6 +519,7 @@ class ServoService:
             "frame_seq": self.frame_seq,
             "frame_stamp": self.frame_stamp,
             "latency_ms": self.latency_ms,
+            "stages_ms": self.stages_ms,
             "qp": {
                 "solver": status.solver if status else self.config.controller.solver,
                 "solve_us": status.solve_us if status else 0.0,

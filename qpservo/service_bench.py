@@ -4,8 +4,9 @@ through a real router and a real `qpservo serve` process.
 The benchmark plays the sim itself (real MuJoCo renders of `ball-1`, commands applied
 to the physics) so it can stamp the moment each pair leaves and match the command by
 `frame_seq`. Targets alternate between two points above the ball so every frame is a
-real perception + QP solve. Reported side by side: the end-to-end figure and the
-service's own arrival-to-publish latency (`latency_ms` in its status).
+real perception + QP solve. Reported side by side: the end-to-end figure, the
+service's own arrival-to-publish latency (`latency_ms` in its status) and where that
+went (`stages_ms`: wait for the worker, perception, control, publish).
 """
 
 from __future__ import annotations
@@ -36,6 +37,7 @@ def bench_image_to_command(frames: int = 300, rate_hz: float = 30.0) -> dict[str
     sent: dict[int, float] = {}
     latency_s: list[float] = []
     service_ms: list[float] = []
+    stages_ms: dict[str, list[float]] = {}
     got_command = threading.Event()
     command: dict[str, Any] = {}
 
@@ -61,8 +63,13 @@ def bench_image_to_command(frames: int = 300, rate_hz: float = 30.0) -> dict[str
                 sub = session.declare_subscriber(f"{NS}/command/joint_velocity", on_command)
                 publishers = {s: session.declare_publisher(f"{NS}/camera/{s}/image") for s in ("left", "right")}
                 state_pub = session.declare_publisher(f"{NS}/joint_state")
-                client.subscribe(lambda s: service_ms.append(s["latency_ms"]) if s.get("state") == "servoing"
-                                 and s.get("latency_ms") is not None else None)
+                def on_status(status: dict[str, Any]) -> None:
+                    if status.get("state") == "servoing" and status.get("latency_ms") is not None:
+                        service_ms.append(status["latency_ms"])
+                        for stage, ms in status.get("stages_ms", {}).items():
+                            stages_ms.setdefault(stage, []).append(ms)
+
+                client.subscribe(on_status)
                 seq = 0
 
                 def publish_frame() -> None:
@@ -84,6 +91,7 @@ def bench_image_to_command(frames: int = 300, rate_hz: float = 30.0) -> dict[str
                          for lift in (0.2, 0.08)]
                 latency_s.clear()
                 service_ms.clear()
+                stages_ms.clear()
                 goal = 0
                 client.send_target(*(tuple(p) for p in goals[goal]))  # type: ignore[arg-type]
                 period_s = 1.0 / rate_hz
@@ -107,6 +115,7 @@ def bench_image_to_command(frames: int = 300, rate_hz: float = 30.0) -> dict[str
     return {
         "image_to_command_ms": summarize(latency_s, 1e3),
         "service_arrival_to_publish_ms": summarize(service_ms, 1.0) if service_ms else None,
+        "service_stages_ms": {stage: summarize(ms, 1.0) for stage, ms in stages_ms.items()},
         "goal_ms": {"p50": 5.0, "p99": 15.0},
     }
 

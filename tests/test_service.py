@@ -233,3 +233,6 @@ def test_hostile_input_is_rejected_one_error_each_and_service_keeps_working() ->
             assert final["error_norm_px"] <= 2.0 * math.sqrt(2)
             # the Panda's cameras are fixed: the target stays where it was clicked
             assert np.allclose(final["target_px"], [marker["left"], marker["right"]])
+            stages = final["stages_ms"]
+            assert set(stages) == {"wait", "perception", "control", "publish"}
+            assert all(v >= 0.0 for v in stages.values()) and sum(stages.values()) == pytest.approx(final["latency_ms"])
