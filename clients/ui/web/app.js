@@ -160,7 +160,9 @@ function drawView(side) {
   const k = side === "left" ? 0 : 1;
   ui.overlay[side] = null;
   if (target) {
-    const t = target[side];
+    // where the service has the target this frame (it follows the click when the cameras move)
+    const tracked = Array.isArray(status.target_px) ? status.target_px[k] : null;
+    const t = Array.isArray(tracked) && tracked.length === 2 ? tracked : target[side];
     if (target.angle_deg !== null && target.angle_deg !== undefined) angleLine(g, t, target.angle_deg, 34 * s, "rgba(63, 227, 107, 0.7)", 2 * s, true);
     cross(g, t, 9 * s, "#3fe36b", 3 * s);
     if (cams) {
