@@ -28,6 +28,7 @@ from qpservo.camera import PinholeCamera
 from qpservo.config import Config
 from qpservo.controller import Command, Controller, ControllerStatus, Observation, StereoTarget
 from qpservo.errors import InvalidInputError, QPServoError
+from qpservo.joint_filter import rolling_average
 from qpservo.messages import (
     Image,
     JointState,
@@ -274,15 +275,7 @@ class ServoService:
             item, self.inbox.joint_state = self.inbox.joint_state, None
         if item is not None:
             self._filter.append(item[0])
-            self._joint_state, self._joint_state_s = self._filtered(item[0]), item[1]
-
-    def _filtered(self, latest: JointState) -> JointState:
-        """Rolling average of the last `joint_filter_frames` joint states (same names)."""
-        same = [s for s in self._filter if s.names == latest.names]
-        if len(same) <= 1:
-            return latest
-        return JointState(latest.stamp, latest.seq, latest.names,
-                          np.mean([s.position for s in same], axis=0), np.mean([s.velocity for s in same], axis=0))
+            self._joint_state, self._joint_state_s = rolling_average(self._filter), item[1]
 
     def _take_controls(self, now: float) -> None:
         with self.inbox.lock:
