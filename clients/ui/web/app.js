@@ -499,6 +499,7 @@ async function sendTarget(mode) {
   st.clicksSent = true;
   clearNotice();
   $("ack").textContent = `${mode === "queue" ? "queued" : "sent"} target ${answer.id} (${ack.serverMs.toFixed(0)} ms)`;
+  if (st.status && st.status.target_id === answer.id) onStatus(st.status);  // its status came before this answer
   logLine(`${mode === "queue" ? "queued" : "sent"} ${describeTarget({ ...body, id: answer.id })}`, "ok");
   if (mode === "queue") st.awaiting = null;
 }
