@@ -69,9 +69,13 @@ class Mission:
         return None
 
     def update_grasp(self, now_s: float, fingers_still: bool, settle_s: float, timeout_s: float) -> bool:
-        """Advance a gripper action; True when it just finished (and the next target started)."""
+        """Advance a gripper action; True when it just finished (and the next target started).
+        Times are the robot's (frame stamps): if they jump back (the sim was reset), the
+        action's timing starts over."""
         if self.grasp is None:
             return False
+        if now_s < self.grasp.started_s:
+            self.grasp.started_s, self.grasp.still_since_s = now_s, None
         if not fingers_still:
             self.grasp.still_since_s = None
         elif self.grasp.still_since_s is None:
