@@ -36,6 +36,7 @@ from typing import Any
 
 import numpy as np
 
+from qpservo.features import wrap_line_angle
 from qpservo_clients.report import per_camera_errors, write_report
 from qpservo_clients.scenarios import SCENARIOS, Scenario
 from qpservo_clients.scripted import RunRecord, run_scenario
@@ -202,8 +203,7 @@ def _finger_line_error_deg(tips_px: np.ndarray, target_deg: float) -> np.ndarray
     """In-image finger-line angle minus `target_deg`, modulo 180 in [-90, 90) [deg], of
     true fingertip pixels `(frames, side, tip, uv)`."""
     d = tips_px[:, :, 1] - tips_px[:, :, 0]
-    angle = np.degrees(np.arctan2(d[..., 1], d[..., 0]))
-    return np.asarray((angle - target_deg + 90.0) % 180.0 - 90.0)
+    return np.degrees(wrap_line_angle(np.arctan2(d[..., 1], d[..., 0]) - np.radians(target_deg)))
 
 
 def check_atlas(metrics: dict[str, Any]) -> list[str]:

@@ -21,7 +21,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
-from qpservo.perception.gripper import detect_gripper, detector_params
+from qpservo.perception.gripper import DetectorParams, detect_gripper, detector_params
 from qpservo.perception.overlay import draw_stereo, save_png
 from qpservo.robot import RobotSpec
 from qpservo_clients.scripted import RunRecord, Snapshot, TargetRecord
@@ -113,11 +113,11 @@ def plot_error_over_time(record: RunRecord, path: Path) -> None:
     plt.close(fig)
 
 
-def draw_snapshot(record: RunRecord, snapshot: Snapshot, target: TargetRecord, path: Path) -> None:
-    """Both views with the detected gripper (the robot's detector settings), the target
-    and the error vector. The target is where the service had it on that frame (status
+def draw_snapshot(record: RunRecord, snapshot: Snapshot, target: TargetRecord, path: Path,
+                  params: DetectorParams) -> None:
+    """Both views with the gripper detected with `params` (the robot's), the target and the
+    error vector. The target is where the service had it on that frame (status
     `target_px`: it follows the click when the cameras move), else the click."""
-    params = detector_params(RobotSpec.load(record.scenario.robot).extra.get("perception"))
     images = (snapshot.left, snapshot.right)
     detections = (detect_gripper(snapshot.left, params=params), detect_gripper(snapshot.right, params=params))
     seen = [s for s in record.statuses if s.get("target_id") == target.id and s.get("target_px")
@@ -155,11 +155,12 @@ def write_report(record: RunRecord, out_dir: Path) -> dict[str, Any]:
     (out_dir / "results.json").write_text(json.dumps(summary, indent=2))
     plot_error_over_time(record, out_dir / "error_over_time.png")
     figures = ["error_over_time.png"]
+    params = detector_params(RobotSpec.load(record.scenario.robot).extra.get("perception"))
     for target in record.targets:
         for moment, snapshot in (("start", target.start), ("end", target.end)):
             if snapshot is not None:
                 name = f"{target.id}_{moment}.png"
-                draw_snapshot(record, snapshot, target, out_dir / name)
+                draw_snapshot(record, snapshot, target, out_dir / name, params)
                 figures.append(name)
     lift = summary["lift"]
     lines = [

@@ -28,6 +28,6 @@ def rolling_average(states: Sequence[JointState]) -> JointState:
     if len(same) <= 1:
         return latest
     dt_s = np.array([max(latest.stamp - s.stamp, 0.0) for s in same])
-    positions = np.array([s.position for s in same]) + np.array([s.velocity for s in same]) * dt_s[:, None]
-    return JointState(latest.stamp, latest.seq, latest.names, positions.mean(axis=0),
-                      np.mean([s.velocity for s in same], axis=0))
+    velocities = np.array([s.velocity for s in same])
+    positions = np.array([s.position for s in same]) + velocities * dt_s[:, None]
+    return JointState(latest.stamp, latest.seq, latest.names, positions.mean(axis=0), velocities.mean(axis=0))

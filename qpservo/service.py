@@ -376,7 +376,7 @@ class ServoService:
             tuple(d.fingertips_px if d.found else None for d in detections.values()),  # type: ignore[arg-type]
         )
         perceived = time.monotonic()
-        command = self._decide(observation, now)
+        command = self._decide(observation, now, left.stamp)
         decided = time.monotonic()
         published = self._publish_command(command, left.seq, arrival_s)
         self.stages_ms = {"wait": (now - arrival_s) * 1e3, "perception": (perceived - now) * 1e3,
@@ -387,6 +387,9 @@ class ServoService:
         """With `track_target`, move every pending target with its clicked patch
         (`TargetFollower`: matched while the gripper is away, anchored when it covers it),
         and the controller's with the active one (or the reached one it keeps tracking)."""
+        self._last_pixels = (images[0].pixels, images[1].pixels)
+        if not self.config.service.track_target or self.controller is None:
+            return
         mission = self.mission
         current = mission.active
         if current is None and self.config.controller.after_convergence == "track":
@@ -394,12 +397,8 @@ class ServoService:
         pending = {r.id: r for r in (*mission.queue, current) if r is not None}
         for done in set(self.followers) - set(pending):
             del self.followers[done]
-        new = [r for r in pending.values() if r.id not in self.followers]
-        self._last_pixels = (images[0].pixels, images[1].pixels)
-        if not self.config.service.track_target or self.controller is None:
-            return
-        for request in new:  # submitted before any frame
-            self._start_following(request)
+        for request in [r for r in pending.values() if r.id not in self.followers]:
+            self._start_following(request)  # submitted before any frame
         self.robot.set_joint_positions(joint_state.names, joint_state.position)
         for target_id, follower in self.followers.items():
             tracked = follower.update(self._last_pixels, detections) if follower is not None else None
@@ -409,13 +408,12 @@ class ServoService:
                 self.controller.retarget((float(tracked[0][0]), float(tracked[0][1])),
                                          (float(tracked[1][0]), float(tracked[1][1])))
 
-    def _decide(self, observation: Observation, now: float) -> Command:
+    def _decide(self, observation: Observation, now: float, stamp_s: float) -> Command:
         """Run the controller and turn its status into the service state. Gripper actions
-        are timed on the frames' stamps (the robot's clock), not the service's: the
-        fingers settle in robot time, however fast a lockstep sim runs."""
+        are timed on the frame's stamp `stamp_s` (the robot's clock), not the service's
+        `now`: the fingers settle in robot time, however fast a lockstep sim runs."""
         assert self.controller is not None
         mission = self.mission
-        stamp_s = self.frame_stamp if self.frame_stamp is not None else now
         if mission.grasp is not None:
             fingers_still = self._fingers_still(observation)
             s = self.config.service

@@ -9,7 +9,7 @@ current world pose, so cameras riding on a moving robot work too).
 from __future__ import annotations
 
 import os
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 
 os.environ.setdefault("MUJOCO_GL", "egl")
@@ -17,6 +17,8 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 import mujoco
 import numpy as np
 
+from qpservo.features import wrap_line_angle
+from qpservo.perception.gripper import GripperDetection, feature_from_fingertips
 from qpservo_sim.world import STEREO, World
 
 NOMINAL_Q = np.array([0.0, -0.3, 0.0, -2.2, 0.0, 1.9, 0.785])
@@ -93,3 +95,49 @@ class FrameSource:
         adr = self._object_qpos_adr()
         self.world.data.qpos[adr : adr + 3] = self._object_home
         mujoco.mj_forward(self.world.model, self.world.data)
+
+
+@dataclass
+class DetectionScores:
+    """A detector scored against the truth over views: errors of the views it answered
+    (not counting views with a marker < 5 % visible), and how often it answered.
+
+    Attributes:
+        centre_px, tip_px, angle_deg: |p* error|, |fingertip error|, |angle error| (mod 180).
+        hidden, hidden_found: views with a marker < 5 % visible, and answers on them.
+        visible, visible_found: views with both markers > 75 % visible, and answers on them.
+    """
+
+    centre_px: np.ndarray
+    tip_px: np.ndarray
+    angle_deg: np.ndarray
+    hidden: int
+    hidden_found: int
+    visible: int
+    visible_found: int
+
+
+def score_detections(frames: list[Frame], detect: Callable[[np.ndarray], GripperDetection],
+                     prepare: Callable[[np.ndarray], np.ndarray] = lambda image: image) -> DetectionScores:
+    """Run `detect(prepare(image))` on both views of every frame and score it (see above)."""
+    centre, tip, angle = [], [], []
+    hidden = hidden_found = visible = visible_found = 0
+    for f in frames:
+        for cam in range(2):
+            det = detect(prepare(f.images[cam]))
+            vis = f.visible_fraction[cam]
+            if vis.min() < 0.05:
+                hidden += 1
+                hidden_found += det.found
+                continue
+            if vis.min() > 0.75:
+                visible += 1
+                visible_found += det.found
+            if det.found:
+                assert det.centre_px is not None and det.fingertips_px is not None
+                tips, p_star, theta = feature_from_fingertips(f.fingertips_px[cam])
+                centre.append(float(np.linalg.norm(det.centre_px - p_star)))
+                tip.extend(np.linalg.norm(det.fingertips_px - tips, axis=1))
+                angle.append(abs(float(np.degrees(wrap_line_angle((det.angle_rad or 0.0) - theta)))))
+    return DetectionScores(np.array(centre), np.array(tip), np.array(angle), hidden, hidden_found,
+                           visible, visible_found)

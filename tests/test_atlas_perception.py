@@ -16,9 +16,9 @@ from collections.abc import Iterator
 import cv2
 import numpy as np
 import pytest
-from perception_frames import Frame, FrameSource
+from perception_frames import Frame, FrameSource, score_detections
 
-from qpservo.perception.gripper import DetectorParams, detect_gripper, detector_params, feature_from_fingertips
+from qpservo.perception.gripper import DetectorParams, detect_gripper, detector_params
 from qpservo.robot import RobotSpec
 
 WALK_SEEDS = (0, 1, 2)
@@ -67,24 +67,8 @@ def mono(image: np.ndarray) -> np.ndarray:
 
 
 def test_mono8_accuracy_after_the_walk(frames: list[Frame], params: DetectorParams) -> None:
-    centre_err: list[float] = []
-    visible = visible_found = hidden = hidden_found = 0
-    for f in frames:
-        for cam in range(2):
-            det = detect_gripper(mono(f.images[cam]), params=params)
-            vis = f.visible_fraction[cam]
-            if vis.min() < 0.05:
-                hidden += 1
-                hidden_found += det.found
-                continue
-            if vis.min() > 0.75:
-                visible += 1
-                visible_found += det.found
-            if det.found:
-                assert det.centre_px is not None
-                _, centre, _ = feature_from_fingertips(f.fingertips_px[cam])
-                centre_err.append(float(np.linalg.norm(det.centre_px - centre)))
-    c = np.array(centre_err)
+    r = score_detections(frames, lambda image: detect_gripper(image, params=params), mono)
+    c, visible, visible_found, hidden, hidden_found = r.centre_px, r.visible, r.visible_found, r.hidden, r.hidden_found
     print(f"\natlas mono8: {len(c)} found views; p* error median {np.median(c):.3f} px, p99 "
           f"{np.percentile(c, 99):.3f} px, max {c.max():.3f} px; fully visible views found "
           f"{visible_found}/{visible}; hidden views {hidden} (found {hidden_found})")
