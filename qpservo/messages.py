@@ -10,7 +10,7 @@ from __future__ import annotations
 import json
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -265,3 +265,143 @@ def encode_gripper(stamp: float, action: str) -> bytes:
 
 def encode_error(stamp: float, key: str, reason: str) -> bytes:
     return encode({"stamp": stamp, "key": key, "reason": reason})
+
+
+# ------------------------------------------------------------------ service -> clients: status
+SERVICE_STATES = ("idle", "servoing", "converged", "grasping", "halted", "fault")
+"""The `state` values of `{ns}/status` (INTERFACE.md section 2; `mission.State` has the same)."""
+MAX_QUEUE_IDS = 4096
+
+
+@dataclass(frozen=True)
+class QPStatus:
+    """The `qp` field of a status: the solver, its time this frame [us], the active limits."""
+
+    solver: str
+    solve_us: float = 0.0
+    active: tuple[str, ...] = ()
+
+
+@dataclass(frozen=True)
+class ServiceStatus:
+    """One `{ns}/status` message, as the service publishes it and every client reads it.
+
+    Clocks: `stamp` is wall time [s since the epoch] when the status was made;
+    `frame_stamp` is the robot's clock (the frame's stamp, sim time in the sim) of the
+    frame `frame_seq` whose error is reported. `error` is the stacked image error
+    `s - s*` of that frame: 4 entries [px], or 6 with the angles in DEGREES
+    (`u, v, theta_deg` per camera); empty when there is none. `queue_ids` are the ids of
+    the queued targets, in order, behind `target_id` (the wire also carries their count
+    as `queue`). `target_px` is the target's pixel in each image this frame (the click,
+    or where the service followed it). `stages_ms` splits `latency_ms` (the frame's
+    arrival to its command being published).
+    """
+
+    stamp: float
+    state: str
+    reason: str | None = None
+    target_id: str | None = None
+    queue_ids: tuple[str, ...] = ()
+    error: tuple[float, ...] = ()
+    error_norm_px: float = 0.0
+    initial_error_norm_px: float = 0.0
+    frame_seq: int | None = None
+    frame_stamp: float | None = None
+    latency_ms: float | None = None
+    stages_ms: dict[str, float] = field(default_factory=dict)
+    target_px: tuple[tuple[float, float], tuple[float, float]] | None = None
+    qp: QPStatus = QPStatus("")
+
+    @property
+    def queue(self) -> int:
+        """How many targets wait behind the active one."""
+        return len(self.queue_ids)
+
+    def to_dict(self) -> dict[str, Any]:
+        """The wire form (INTERFACE.md section 2, plus `queue_ids`, `frame_stamp`,
+        `latency_ms`, `stages_ms` and `target_px`)."""
+        return {
+            "stamp": self.stamp,
+            "state": self.state,
+            "reason": self.reason,
+            "target_id": self.target_id,
+            "queue": self.queue,
+            "queue_ids": list(self.queue_ids),
+            "error": list(self.error),
+            "error_norm_px": self.error_norm_px,
+            "initial_error_norm_px": self.initial_error_norm_px,
+            "frame_seq": self.frame_seq,
+            "frame_stamp": self.frame_stamp,
+            "latency_ms": self.latency_ms,
+            "stages_ms": dict(self.stages_ms),
+            "target_px": [list(p) for p in self.target_px] if self.target_px is not None else None,
+            "qp": {"solver": self.qp.solver, "solve_us": self.qp.solve_us, "active": list(self.qp.active)},
+        }
+
+    def encode(self) -> bytes:
+        return encode(self.to_dict())
+
+    @classmethod
+    def decode(cls, payload: bytes) -> ServiceStatus:
+        """Parse and validate a `{ns}/status` payload (raises `InvalidInputError`)."""
+        return cls.from_dict(decode_json(payload))
+
+    @classmethod
+    def from_dict(cls, message: dict[str, Any]) -> ServiceStatus:
+        state = choice(message, "state", SERVICE_STATES, None)
+        assert state is not None
+        queue_ids = _string_list(message, "queue_ids", MAX_QUEUE_IDS)
+        error = message.get("error", [])
+        if not isinstance(error, list) or len(error) not in (0, 4, 6):
+            raise InvalidInputError(f"error must be a list of 0, 4 or 6 numbers, got {error!r:.60}")
+        stages = message.get("stages_ms") or {}
+        if not isinstance(stages, dict) or not all(isinstance(k, str) for k in stages):
+            raise InvalidInputError("stages_ms must be an object of stage name -> milliseconds")
+        qp = message.get("qp") or {}
+        if not isinstance(qp, dict):
+            raise InvalidInputError(f"qp must be an object, got {type(qp).__name__}")
+        target_px = None
+        if message.get("target_px") is not None:
+            pair = message["target_px"]
+            if not isinstance(pair, list) or len(pair) != 2:
+                raise InvalidInputError("target_px must be [[u, v], [u, v]]")
+            left, right = (number_list({"target_px": p}, "target_px", 2) for p in pair)
+            target_px = ((float(left[0]), float(left[1])), (float(right[0]), float(right[1])))
+        return cls(
+            stamp=number(message, "stamp"),
+            state=state,
+            reason=_optional_string(message, "reason"),
+            target_id=_optional_string(message, "target_id"),
+            queue_ids=queue_ids,
+            error=tuple(number_list(message, "error", len(error)).tolist()),
+            error_norm_px=_optional_number(message, "error_norm_px") or 0.0,
+            initial_error_norm_px=_optional_number(message, "initial_error_norm_px") or 0.0,
+            frame_seq=integer(message, "frame_seq") if message.get("frame_seq") is not None else None,
+            frame_stamp=_optional_number(message, "frame_stamp"),
+            latency_ms=_optional_number(message, "latency_ms"),
+            stages_ms={k: number(stages, k) for k in stages if stages[k] is not None},
+            target_px=target_px,
+            qp=QPStatus(
+                solver=_optional_string(qp, "solver") or "",
+                solve_us=_optional_number(qp, "solve_us") or 0.0,
+                active=_string_list(qp, "active", MAX_QUEUE_IDS),
+            ),
+        )
+
+
+def _optional_number(message: dict[str, Any], key: str) -> float | None:
+    return number(message, key) if message.get(key) is not None else None
+
+
+def _optional_string(message: dict[str, Any], key: str) -> str | None:
+    value = message.get(key)
+    if value is not None and not isinstance(value, str):
+        raise InvalidInputError(f"{key} must be a string or null, got {type(value).__name__}")
+    return value
+
+
+def _string_list(message: dict[str, Any], key: str, max_items: int) -> tuple[str, ...]:
+    value = message.get(key, [])
+    if not isinstance(value, list) or len(value) > max_items or not all(isinstance(v, str) for v in value):
+        raise InvalidInputError(f"{key} must be a list of at most {max_items} strings")
+    return tuple(value)

@@ -10,7 +10,7 @@ from pathlib import Path
 
 from qpservo.config import load_config
 from qpservo.robot import RobotSpec
-from qpservo.service import ServoService
+from qpservo.service.node import ServoService
 from qpservo.transport import add_zenoh_arguments, open_session
 
 HELP = "run the stereo visual-servoing service (images + joint states in, joint commands out)"

@@ -8,8 +8,8 @@ from collections.abc import Iterator
 import pytest
 import zenoh
 
-from qpservo.launch import Stack
 from qpservo.transport import make_config
+from qpservo_clients.launch import Stack
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 

@@ -5,18 +5,18 @@ from __future__ import annotations
 import subprocess
 import sys
 
-from qpservo.cli import SUBCOMMANDS
+from qpservo_clients.cli import SUBCOMMANDS
 
 
 def _modules_after(*args: str) -> subprocess.CompletedProcess[str]:
     """Run `qpservo ARGS` in a fresh interpreter; stdout ends with which heavy modules it imported."""
     script = ("import atexit, sys; atexit.register(lambda: print(sorted(m for m in ('matplotlib', 'qpservo_sim') "
-              f"if m in sys.modules))); from qpservo.cli import main; sys.exit(main({list(args)!r}))")
+              f"if m in sys.modules))); from qpservo_clients.cli import main; sys.exit(main({list(args)!r}))")
     return subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=120)
 
 
 def test_help_lists_every_subcommand() -> None:
-    done = subprocess.run([sys.executable, "-m", "qpservo.cli", "--help"], capture_output=True, text=True,
+    done = subprocess.run([sys.executable, "-m", "qpservo_clients.cli", "--help"], capture_output=True, text=True,
                           timeout=120)
     assert done.returncode == 0
     for name in SUBCOMMANDS:
@@ -33,7 +33,7 @@ def test_a_subcommand_imports_only_its_own_module() -> None:
 
 
 def test_an_unknown_subcommand_says_what_was_expected() -> None:
-    done = subprocess.run([sys.executable, "-m", "qpservo.cli", "serve-all"], capture_output=True, text=True,
+    done = subprocess.run([sys.executable, "-m", "qpservo_clients.cli", "serve-all"], capture_output=True, text=True,
                           timeout=120)
     assert done.returncode == 2
     assert "invalid choice: 'serve-all'" in done.stderr and "status" in done.stderr

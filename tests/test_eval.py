@@ -14,8 +14,8 @@ from typing import Any
 import numpy as np
 import pytest
 
-from qpservo.cli import main
 from qpservo_clients.calibration_study import triangulate_true
+from qpservo_clients.cli import main
 from qpservo_clients.evaluation import PAPER_SCENARIOS, check_trial
 from qpservo_clients.scripted import true_cameras
 

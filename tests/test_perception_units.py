@@ -12,12 +12,12 @@ import numpy as np
 import pytest
 
 from qpservo.errors import InvalidInputError
-from qpservo.perception import snapshot_cli
-from qpservo.perception.bench import bench_perception_stereo, synthetic_view
 from qpservo.perception.gripper import detect_gripper, feature_from_fingertips
 from qpservo.perception.overlay import RED, draw_stereo
 from qpservo.perception.target import TargetTracker
 from qpservo.perception.tracker import GripperTracker
+from qpservo_clients import perception_snapshot as snapshot_cli
+from qpservo_clients.bench.perception import bench_perception_stereo, synthetic_view
 
 # synthetic_view(shift) draws the fingertip discs at u = 300 + shift -+ 26, v = 200
 TRUE_CENTRE = np.array([300.0, 200.0])

@@ -14,9 +14,9 @@ import numpy as np
 import pytest
 import zenoh
 
-from qpservo.launch import Stack
 from qpservo.messages import encode, encode_joint_state, image_attachment
 from qpservo_clients.client import ServoClient
+from qpservo_clients.launch import Stack
 from qpservo_clients.report import results
 from qpservo_clients.scenarios import SCENARIOS, Scenario, Step
 from qpservo_clients.scripted import click_pixels, query_cameras, run_scenario

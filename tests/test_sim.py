@@ -300,7 +300,7 @@ def test_scripted_grasp_lifts_the_ball(router_endpoint: str, client: SimClient) 
 def test_cli_runs_and_stops_on_sigterm(router_endpoint: str, client: SimClient) -> None:
     env = dict(os.environ, MUJOCO_GL="egl")
     proc = subprocess.Popen(
-        [sys.executable, "-m", "qpservo.cli", "sim", "panda", "--scene", "pitcher-2",
+        [sys.executable, "-m", "qpservo_clients.cli", "sim", "panda", "--scene", "pitcher-2",
          "--name", "simtest", "--connect", router_endpoint],
         env=env, stderr=subprocess.PIPE, text=True,
     )
@@ -317,7 +317,7 @@ def test_cli_runs_and_stops_on_sigterm(router_endpoint: str, client: SimClient) 
 def test_cli_snapshot_writes_both_views(tmp_path: Path) -> None:
     env = dict(os.environ, MUJOCO_GL="egl")
     out = subprocess.run(
-        [sys.executable, "-m", "qpservo.cli", "sim", "panda", "--scene", "ball-2",
+        [sys.executable, "-m", "qpservo_clients.cli", "sim", "panda", "--scene", "ball-2",
          "--snapshot", str(tmp_path)], env=env, capture_output=True, text=True, timeout=60,
     )
     assert out.returncode == 0, out.stderr

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from qpservo.errors import InvalidConfigError, InvalidInputError
-from qpservo_sim.bench import bench_render_stereo, bench_sim_step
+from qpservo_clients.bench.sim import bench_render_stereo, bench_sim_step
 from qpservo_sim.calibration import perturb_camera
 from qpservo_sim.commands import decode_gripper_command, decode_joint_command
 from qpservo_sim.scene import list_scenes, load_scene

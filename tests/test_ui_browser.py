@@ -22,9 +22,9 @@ import numpy as np
 import pytest
 import zenoh
 
-from qpservo.launch import Stack
 from qpservo.messages import encode
 from qpservo.transport import make_config
+from qpservo_clients.launch import Stack
 
 pytestmark = pytest.mark.slow
 

@@ -18,9 +18,9 @@ import pytest
 import zenoh
 
 from qpservo.camera import PinholeCamera, look_at
-from qpservo.launch import Stack
 from qpservo.messages import encode, image_attachment
 from qpservo.transport import make_config
+from qpservo_clients.launch import Stack
 from qpservo_clients.ui.app import UIApp
 
 NAME = "uitest"

@@ -19,9 +19,9 @@ from typing import Any
 import numpy as np
 import zenoh
 
-from qpservo.benchmarking import summarize
-from qpservo.launch import Stack
 from qpservo.messages import encode, encode_joint_state, image_attachment
+from qpservo_clients.bench.stats import summarize
+from qpservo_clients.launch import Stack
 
 NS = "qpservo/bench"
 

@@ -1,7 +1,7 @@
 """Benchmarks of the sim: stereo rendering and one physics step.
 
 Each function builds its own World, warms up, times `repeats` calls and returns
-`{name: {"p50", "p99", "n"}}` (`qpservo.benchmarking`).
+`{name: {"p50", "p99", "n"}}` (`qpservo_clients.bench.stats`).
 """
 
 from __future__ import annotations
@@ -9,7 +9,7 @@ from __future__ import annotations
 import math
 from typing import Any
 
-from qpservo.benchmarking import summarize, time_calls
+from qpservo_clients.bench.stats import summarize, time_calls
 from qpservo_sim.world import World
 
 

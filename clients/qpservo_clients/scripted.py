@@ -20,9 +20,9 @@ import numpy as np
 import zenoh
 
 from qpservo.camera import PinholeCamera
-from qpservo.launch import Stack
 from qpservo.messages import decode_camera_info, decode_image
 from qpservo_clients.client import ServoClient, ServoTimeoutError
+from qpservo_clients.launch import Stack
 from qpservo_clients.scenarios import Scenario, Step
 
 CLICK_NOISE_PX = 0.7

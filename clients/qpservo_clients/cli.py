@@ -3,8 +3,9 @@
 Each subcommand lives in its own module exposing `HELP: str`, `add_arguments(parser)`
 and `run(args) -> int` (or names such an object in a module, `module:NAME`); this file
 only lists them and dispatches, importing only the module of the subcommand that runs
-(all of them for `qpservo --help`). It is the composition root, the one place allowed
-to reach the sim and the clients.
+(all of them for `qpservo --help`). It is the composition root: it lives with the
+clients because it reaches every part (the service in `qpservo`, the worlds in
+`qpservo_sim`, the clients here), and `qpservo` itself imports neither of the others.
 """
 
 from __future__ import annotations
@@ -28,8 +29,8 @@ SUBCOMMANDS: dict[str, str] = {
     "status": "qpservo_clients.verbs:STATUS",
     "demo": "qpservo_clients.demo",
     "eval": "qpservo_clients.eval_cli",
-    "bench": "qpservo.bench",
-    "perception-snapshot": "qpservo.perception.snapshot_cli",
+    "bench": "qpservo_clients.bench.cli",
+    "perception-snapshot": "qpservo_clients.perception_snapshot",
     "sim": "qpservo_sim.cli",
     "ui": "qpservo_clients.ui.cli",
 }

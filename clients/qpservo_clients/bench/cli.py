@@ -23,11 +23,11 @@ from typing import Any
 import mink
 import numpy as np
 
-from qpservo.benchmarking import summarize
 from qpservo.config import ControllerConfig
 from qpservo.controller import Controller, Observation, StereoTarget
 from qpservo.qp_backends import QPSOLVERS_PREFIX, WARM_OSQP, available_solvers
 from qpservo.robot import RobotModel
+from qpservo_clients.bench.stats import summarize
 
 HELP = "run the performance benchmarks and print (or save with --json) their figures"
 
@@ -111,17 +111,17 @@ def _section(name: str) -> Callable[[argparse.Namespace], dict[str, Any]]:
     if name == "qp":
         return lambda args: bench_qp(args.frames)
     if name == "sim":
-        sim_bench = importlib.import_module("qpservo_sim.bench")
+        sim_bench = importlib.import_module("qpservo_clients.bench.sim")
         return lambda args: {**sim_bench.bench_render_stereo(), **sim_bench.bench_sim_step()}
     if name == "perception":
         return lambda args: _bench_perception_on_rendered_pair()
-    service_bench = importlib.import_module("qpservo.service_bench")
+    service_bench = importlib.import_module("qpservo_clients.bench.service")
     return lambda args: service_bench.bench_image_to_command()
 
 
 def _bench_perception_on_rendered_pair() -> dict[str, Any]:
     """Perception timed on a real MuJoCo render of `ball-1` (gripper + taped ball)."""
-    perception_bench = importlib.import_module("qpservo.perception.bench")
+    perception_bench = importlib.import_module("qpservo_clients.bench.perception")
     world = importlib.import_module("qpservo_sim.world").World("ball-1")
     try:
         images = world.render_stereo()

@@ -1,7 +1,7 @@
 """Start and stop the processes of a run: a router on a free loopback port, a sim, a service.
 
 Used by `qpservo demo`, `qpservo eval`, the UI and the end-to-end tests, so they all
-run the real commands (`python -m qpservo.cli ...`) over a real router.
+run the real commands (`python -m qpservo_clients.cli ...`) over a real router.
 """
 
 from __future__ import annotations
@@ -62,7 +62,7 @@ class Stack:
 
     def start(self, name: str, arguments: Sequence[str], connect: bool = True) -> subprocess.Popen[bytes]:
         """Run `qpservo ARGUMENTS` (with `--connect` to the router) as process `name`."""
-        command = [sys.executable, "-m", "qpservo.cli", *arguments]
+        command = [sys.executable, "-m", "qpservo_clients.cli", *arguments]
         if connect:
             command += ["--connect", self.endpoint]
         out: int | object = subprocess.DEVNULL

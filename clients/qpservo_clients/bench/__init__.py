@@ -1,0 +1,1 @@
+"""Benchmarks of the controller, the sim, perception and the service (`qpservo bench`)."""

@@ -1,0 +1,1 @@
+"""The servo service (`qpservo serve`): the Zenoh node around the controller."""
