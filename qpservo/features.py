@@ -8,7 +8,8 @@ Per camera, from the two fingertip pixels `a`, `b`:
 
 Stacked left over right: `s = [u_L, v_L, (theta_L), u_R, v_R, (theta_R)]`, and the
 error `e = s - s*` with angle errors wrapped to [-pi/2, pi/2): theta is the angle of
-a line, so it is defined modulo pi (at 90 degrees either fingertip may be the +u one).
+a line, so it is defined modulo pi, and taken in [-pi/2, pi/2) (`geometry.line_angle`:
+a vertical finger line is -pi/2, whichever fingertip is the +u one).
 
 Jacobians come from the model. A fingertip at world point `P` seen by a camera at
 `(p_c, R_wc)` on frame `F` has optical coordinates `P_c = R_wc^T (P - p_c)` and
@@ -31,20 +32,11 @@ import numpy as np
 
 from qpservo.camera import PinholeCamera
 from qpservo.errors import DegenerateFeatureError, InvalidInputError
+from qpservo.geometry import line_angle, skew, wrap_line_angle
 from qpservo.robot import RobotModel
 
 MIN_FINGERTIP_SEPARATION_PX = 1.0
 """Below this image distance between the fingertips the angle is undefined."""
-
-
-def skew(w: np.ndarray) -> np.ndarray:
-    """Cross-product matrix: `skew(w) @ x == np.cross(w, x)`."""
-    return np.array([[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]])
-
-
-def wrap_line_angle(angle_rad: np.ndarray | float) -> np.ndarray:
-    """Wrap line angles to [-pi/2, pi/2) (a line's angle is defined modulo pi)."""
-    return np.asarray((np.asarray(angle_rad) + np.pi / 2) % np.pi - np.pi / 2)
 
 
 def features_per_camera(with_angle: bool) -> int:
@@ -79,7 +71,7 @@ def camera_features(fingertips_px: np.ndarray, with_angle: bool) -> np.ndarray:
             f"fingertips {px.tolist()} coincide in the image: the angle feature needs them "
             f"at least {MIN_FINGERTIP_SEPARATION_PX} px apart"
         )
-    return np.array([centre[0], centre[1], np.arctan2(D[1], D[0])])
+    return np.array([centre[0], centre[1], line_angle(D[0], D[1])])
 
 
 def camera_feature_jacobian(

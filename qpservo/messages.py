@@ -405,3 +405,69 @@ def _string_list(message: dict[str, Any], key: str, max_items: int) -> tuple[str
     if not isinstance(value, list) or len(value) > max_items or not all(isinstance(v, str) for v in value):
         raise InvalidInputError(f"{key} must be a list of at most {max_items} strings")
     return tuple(value)
+
+
+# ================================================================== the sim's side of the wire
+# What the sim reads (the service's commands) and the messages only the sim publishes
+# (`camera/*/info`, `sim/truth`, the `sim/reset` reply); its images and joint states use
+# `image_attachment` and `encode_joint_state` above.
+JOINT_COMMAND_FIELDS = ("velocity", "acceleration")
+TRUTH_FIELDS = ("stamp", "q", "tcp_world", "tcp_px", "objects")
+"""The fields every `{ns}/sim/truth` carries besides `seq` (INTERFACE.md section 2)."""
+
+
+@dataclass(frozen=True)
+class JointCommand:
+    """A joint velocity [rad/s] or acceleration [rad/s^2] command for named joints."""
+
+    stamp: float
+    frame_seq: int | None
+    names: tuple[str, ...]
+    values: tuple[float, ...]
+
+
+def decode_joint_command(payload: bytes, field: str, allowed_joints: Sequence[str]) -> JointCommand:
+    """`{ns}/command/joint_velocity` (`field` `velocity`) or `.../joint_acceleration`
+    (`acceleration`), as `encode_joint_command` writes it: `name` a non-repeating subset of
+    `allowed_joints`, one finite number per name in `field`, `frame_seq` an integer or null."""
+    if field not in JOINT_COMMAND_FIELDS:
+        raise InvalidInputError(f"a joint command carries one of {list(JOINT_COMMAND_FIELDS)}, not {field!r}")
+    message = decode_json(payload)
+    for key in ("name", field):
+        if key not in message:
+            raise InvalidInputError(f"missing field {key!r}")
+    names, values = message["name"], message[field]
+    if not isinstance(names, list) or not all(isinstance(n, str) for n in names):
+        raise InvalidInputError("name must be a list of joint names (strings)")
+    if not isinstance(values, list):
+        raise InvalidInputError(f"{field} must be a list of numbers, got {type(values).__name__}")
+    if len(names) != len(values):
+        raise InvalidInputError(f"{len(names)} names but {len(values)} {field} values")
+    unknown = [n for n in names if n not in allowed_joints]
+    if unknown:
+        raise InvalidInputError(f"unknown joints {unknown[:5]}; expected some of {list(allowed_joints)}")
+    if len(set(names)) != len(names):
+        raise InvalidInputError(f"repeated joint names in {names}")
+    numbers = tuple(number({f"{field} of {name}": value}, f"{field} of {name}")
+                    for name, value in zip(names, values, strict=True))
+    frame_seq = integer(message, "frame_seq") if message.get("frame_seq") is not None else None
+    return JointCommand(stamp_of(message), frame_seq, tuple(names), numbers)
+
+
+def encode_camera_info(camera: PinholeCamera) -> bytes:
+    """`{ns}/camera/*/info`: the inverse of `decode_camera_info`."""
+    return encode(camera.to_info())
+
+
+def encode_truth(seq: int, truth: dict[str, Any]) -> bytes:
+    """`{ns}/sim/truth` of frame `seq`: `truth` has `TRUTH_FIELDS` (and any extensions);
+    non-finite numbers become null (the wire is NaN-free)."""
+    missing = [key for key in TRUTH_FIELDS if key not in truth]
+    if missing:
+        raise InvalidInputError(f"sim/truth lacks {missing}: it needs {list(TRUTH_FIELDS)}")
+    return encode({**truth, "seq": seq})
+
+
+def encode_reset_reply(stamp: float, seq: int, scene: str) -> bytes:
+    """The `{ns}/sim/reset` reply: the sim time and frame counter after the reset, the scene."""
+    return encode({"stamp": stamp, "seq": seq, "scene": scene})

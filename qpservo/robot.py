@@ -1,7 +1,8 @@
 """The robot the controller knows: an MJCF model plus a TOML spec of what to control.
 
 `RobotSpec` is the TOML next to the MJCF (`qpservo/robots/{name}.toml`): controlled
-joints, fingertip marker sites, limits. `RobotModel` wraps a `mink.Configuration` and
+joints, fingertip marker sites, limits, the gripper's set-points; the one loader of a
+robot description (the controller, the service and the sim all read it). `RobotModel` wraps a `mink.Configuration` and
 gives what the image features need: frame poses in the world and world-frame point
 Jacobians (`mujoco.mj_jac`; mink's frame Jacobian is in the LOCAL frame).
 
@@ -11,6 +12,7 @@ value: image features are relative to cameras on the same tree, so they cancel.
 
 from __future__ import annotations
 
+import math
 import tomllib
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
@@ -28,6 +30,32 @@ WORLD_FRAME = "world"
 _SCALAR_JOINT_TYPES = (int(mujoco.mjtJoint.mjJNT_HINGE), int(mujoco.mjtJoint.mjJNT_SLIDE))
 
 
+GRIPPER_UNITS = ("m", "rad")
+"""Finger units: prismatic fingers (the Panda) in metres, hinge fingers (Atlas) in radians."""
+
+
+@dataclass(frozen=True)
+class GripperSpec:
+    """The hand as its actuator drives it: the set-point when `open` and when closed, and how
+    fast the set-point moves (the hand's closing speed), in the fingers' `unit` [m or rad, per s].
+
+    TOML: `gripper_open_{unit}`, `gripper_closed_{unit}`, `gripper_speed_{unit}_s`.
+    """
+
+    open_position: float
+    closed_position: float
+    speed_per_s: float
+    unit: str
+
+    def position(self, action: str) -> float:
+        """The set-point of gripper action `open` or `close`."""
+        if action == "open":
+            return self.open_position
+        if action == "close":
+            return self.closed_position
+        raise InvalidInputError(f"gripper action must be 'open' or 'close', got {action!r}")
+
+
 @dataclass(frozen=True, eq=False)
 class RobotSpec:
     """What the controller knows about a robot besides its kinematic tree.
@@ -40,6 +68,7 @@ class RobotSpec:
         tcp_site: fingertip centre (evaluation only).
         gripper_joints: finger joints (reported, never commanded by the QP).
         velocity_limits_rad_s, acceleration_limits_rad_s2: per controlled joint.
+        gripper: the hand's set-points and speed; None for a robot without finger joints.
         extra: the rest of the TOML (robot-specific sections).
     """
 
@@ -51,6 +80,7 @@ class RobotSpec:
     gripper_joints: tuple[str, ...]
     velocity_limits_rad_s: np.ndarray
     acceleration_limits_rad_s2: np.ndarray
+    gripper: GripperSpec | None = None
     extra: Mapping[str, Any] = field(default_factory=dict)
 
     @property
@@ -61,15 +91,22 @@ class RobotSpec:
 
     @classmethod
     def load(cls, name_or_path: str | Path) -> RobotSpec:
-        """Load `qpservo/robots/{name}.toml`, or a TOML file given by path."""
+        """Load `qpservo/robots/{name}.toml`, or a TOML file given by path.
+
+        Raises:
+            RobotModelError: no such robot or file, invalid TOML, a missing or malformed field.
+        """
         path = Path(name_or_path)
         if path.suffix != ".toml":
             path = ROBOTS_DIR / f"{name_or_path}.toml"
         if not path.is_file():
             known = sorted(p.stem for p in ROBOTS_DIR.glob("*.toml") if "." not in p.stem)
             raise RobotModelError(f"unknown robot {name_or_path!r}: expected one of {known} or a .toml path")
-        with path.open("rb") as f:
-            data = tomllib.load(f)
+        try:
+            with path.open("rb") as f:
+                data = tomllib.load(f)
+        except tomllib.TOMLDecodeError as exc:
+            raise RobotModelError(f"{path}: invalid TOML: {exc}") from exc
         try:
             limits = data["limits"]
             joints = tuple(data["controlled_joints"])
@@ -82,6 +119,7 @@ class RobotSpec:
                 gripper_joints=tuple(data.get("gripper_joints", ())),
                 velocity_limits_rad_s=np.asarray(limits["velocity_rad_s"], dtype=float),
                 acceleration_limits_rad_s2=np.asarray(limits["acceleration_rad_s2"], dtype=float),
+                gripper=_gripper(path, data),
                 extra={k: v for k, v in data.items() if k not in _SPEC_KEYS},
             )
         except (KeyError, IndexError, TypeError, ValueError) as exc:
@@ -90,11 +128,41 @@ class RobotSpec:
             values = getattr(spec, name)
             if values.shape != (len(joints),) or np.any(values <= 0):
                 raise RobotModelError(f"{path}: {name} needs {len(joints)} positive values")
+        if spec.gripper_joints and spec.gripper is None:
+            raise RobotModelError(f"{path}: gripper_joints need the hand's set-points: "
+                                  f"{', '.join(_gripper_keys('m'))} (or the same in rad)")
         return spec
+
+
+def _gripper_keys(unit: str) -> tuple[str, str, str]:
+    return f"gripper_open_{unit}", f"gripper_closed_{unit}", f"gripper_speed_{unit}_s"
+
+
+def _gripper(path: Path, data: Mapping[str, Any]) -> GripperSpec | None:
+    """The `GripperSpec` of a robot TOML: all three keys in one unit, or none of them."""
+    present = {unit: [k for k in _gripper_keys(unit) if k in data] for unit in GRIPPER_UNITS}
+    units = [unit for unit, keys in present.items() if keys]
+    if not units:
+        return None
+    if len(units) > 1:
+        raise RobotModelError(f"{path}: gripper set-points mix units {units}: give them all in m or all in rad")
+    unit = units[0]
+    keys = _gripper_keys(unit)
+    if len(present[unit]) != len(keys):
+        raise RobotModelError(f"{path}: the gripper needs all of {list(keys)}, got {present[unit]}")
+    values = [data[k] for k in keys]
+    for key, value in zip(keys, values, strict=True):
+        if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
+            raise RobotModelError(f"{path}: {key} must be a finite number, got {value!r}")
+    open_position, closed_position, speed = (float(v) for v in values)
+    if speed <= 0.0:
+        raise RobotModelError(f"{path}: {keys[2]} must be positive, got {speed}")
+    return GripperSpec(open_position, closed_position, speed, unit)
 
 
 _SPEC_KEYS = {
     "name", "mjcf", "controlled_joints", "fingertip_sites", "tcp_site", "gripper_joints", "limits",
+    *(key for unit in GRIPPER_UNITS for key in _gripper_keys(unit)),
 }
 
 

@@ -17,7 +17,7 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 import mujoco
 import numpy as np
 
-from qpservo.features import wrap_line_angle
+from qpservo.geometry import wrap_line_angle
 from qpservo.perception.gripper import GripperDetection, feature_from_fingertips
 from qpservo_sim.world import STEREO, World
 

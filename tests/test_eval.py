@@ -14,7 +14,7 @@ from typing import Any
 import numpy as np
 import pytest
 
-from qpservo_clients.calibration_study import triangulate_true
+from qpservo.triangulation import triangulate_world
 from qpservo_clients.cli import main
 from qpservo_clients.evaluation import PAPER_SCENARIOS, check_trial
 from qpservo_clients.scripted import true_cameras
@@ -74,4 +74,4 @@ def test_true_triangulation_recovers_a_point_from_its_true_pixels() -> None:
     for cam in cameras:
         R, p = cam.T_parent_cam[:3, :3], cam.T_parent_cam[:3, 3]
         pixels.append(cam.project(R.T @ (point - p)).tolist())
-    assert np.allclose(triangulate_true(cameras, pixels[0], pixels[1]), point, atol=1e-6)
+    assert np.allclose(triangulate_world(cameras, pixels[0], pixels[1]), point, atol=1e-6)

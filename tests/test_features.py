@@ -11,8 +11,8 @@ from qpservo.features import (
     model_stereo_features,
     project_fingertips,
     stereo_error,
-    wrap_line_angle,
 )
+from qpservo.geometry import wrap_line_angle
 from qpservo.robot import RobotModel, RobotSpec
 from qpservo_sim.kinematic import stereo_cameras
 

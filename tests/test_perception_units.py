@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 
 from qpservo.errors import InvalidInputError
+from qpservo.features import camera_features
 from qpservo.perception.gripper import detect_gripper, feature_from_fingertips
 from qpservo.perception.overlay import RED, draw_stereo
 from qpservo.perception.target import TargetTracker
@@ -49,7 +50,26 @@ def test_angle_convention_is_to_the_plus_u_fingertip() -> None:
     np.testing.assert_allclose(centre, [15.0, 15.0])
     assert angle == pytest.approx(-math.pi / 4)  # +u tip is up-right (v down)
     _, _, vertical = feature_from_fingertips(np.array([[5.0, 0.0], [5.0, 10.0]]))
-    assert vertical == pytest.approx(math.pi / 2)  # in (-pi/2, pi/2]
+    assert vertical == -math.pi / 2  # in [-pi/2, pi/2)
+
+
+@pytest.mark.parametrize("du", [0.0, -0.0, 1e-9, -1e-9, 1e-300])
+@pytest.mark.parametrize("upper_first", [True, False])
+def test_a_vertical_finger_line_has_one_angle_in_perception_and_features(du: float, upper_first: bool) -> None:
+    """The boundary of [-pi/2, pi/2): a (nearly) vertical finger line, the fingertips in
+    either order, gets the same angle from perception and from the controller's features
+    (it was +pi/2 in perception, -pi/2 or +pi/2 by fingertip order in the features), and
+    exactly -pi/2 when the line is vertical."""
+    tips = np.array([[40.0, 10.0], [40.0 + du, 30.0]])
+    if not upper_first:
+        tips = tips[::-1].copy()
+    _, _, theta_perception = feature_from_fingertips(tips)
+    theta_features = float(camera_features(tips, with_angle=True)[2])
+    assert theta_perception == pytest.approx(theta_features, abs=1e-12)  # not pi apart
+    assert -math.pi / 2 <= theta_perception < math.pi / 2
+    assert -math.pi / 2 <= theta_features < math.pi / 2
+    if abs(du) < 1e-100:  # vertical to the last bit: both exactly the lower end
+        assert theta_perception == theta_features == -math.pi / 2
 
 
 @pytest.mark.parametrize("mono", [False, True])

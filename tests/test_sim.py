@@ -21,7 +21,7 @@ import zenoh
 from sim_harness import NS, SimClient, running_sim
 
 from qpservo.camera import PinholeCamera
-from qpservo_sim.commands import MAX_COMMAND_BYTES
+from qpservo.messages import MAX_JSON_BYTES
 from qpservo_sim.scene import list_scenes, load_scene
 from qpservo_sim.world import STEREO
 
@@ -195,7 +195,7 @@ def test_bad_commands_are_rejected_and_the_sim_holds(
             json.dumps({"name": ["joint9"], "velocity": [0.1]}).encode(),
             json.dumps({"name": ["joint1", "joint2"], "velocity": [0.1]}).encode(),
             json.dumps({"name": ["joint1"], "velocity": ["fast"]}).encode(),
-            b"[" + b"0," * MAX_COMMAND_BYTES + b"0]",
+            b"[" + b"0," * MAX_JSON_BYTES + b"0]",
         ],
         "command/joint_acceleration": [json.dumps({"name": ["joint1"]}).encode()],
         "command/gripper": [json.dumps({"action": "squeeze"}).encode(), b"\xff\xfe"],

@@ -9,9 +9,9 @@ import numpy as np
 import pytest
 
 from qpservo.errors import InvalidConfigError, InvalidInputError
+from qpservo.messages import decode_gripper, decode_joint_command
 from qpservo_clients.bench.sim import bench_render_stereo, bench_sim_step
 from qpservo_sim.calibration import perturb_camera
-from qpservo_sim.commands import decode_gripper_command, decode_joint_command
 from qpservo_sim.scene import list_scenes, load_scene
 from qpservo_sim.world import World
 
@@ -136,7 +136,7 @@ def test_good_commands_decode() -> None:
         {"stamp": 1.0, "frame_seq": 3, "name": ["joint2"], "velocity": [0.1]}).encode(),
         "velocity", ARM)
     assert (cmd.frame_seq, cmd.names, cmd.values) == (3, ("joint2",), (0.1,))
-    assert decode_gripper_command(b'{"stamp": 0, "action": "close"}') == "close"
+    assert decode_gripper(b'{"stamp": 0, "action": "close"}') == "close"
 
 
 def test_calibration_error_is_seeded(world: World) -> None:

@@ -7,7 +7,8 @@ import pytest
 
 from qpservo.camera import PinholeCamera, look_at
 from qpservo.errors import InvalidCameraError
-from qpservo_clients.ui.epipolar import distance_to_line, epipolar_line, fundamental_matrix, skew
+from qpservo.geometry import skew
+from qpservo_clients.ui.epipolar import distance_to_line, epipolar_line, fundamental_matrix
 
 
 def camera(position: list[float], target: tuple[float, float, float] = (0.4, 0.0, 0.3), parent: str = "world",

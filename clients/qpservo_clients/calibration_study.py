@@ -24,11 +24,11 @@ from typing import Any
 import matplotlib
 
 matplotlib.use("Agg")
-import cv2
 import matplotlib.pyplot as plt
 import numpy as np
 
 from qpservo.camera import PinholeCamera
+from qpservo.triangulation import triangulate_world
 from qpservo_clients.evaluation import JointLimits, run_trial
 from qpservo_clients.scenarios import Scenario, Step
 from qpservo_clients.scripted import true_cameras
@@ -51,23 +51,11 @@ def write_method_config(mode: str, out_dir: Path) -> Path:
     return path
 
 
-def triangulate_true(cameras: tuple[PinholeCamera, PinholeCamera], left_px: list[float],
-                     right_px: list[float]) -> np.ndarray:
-    """World point [m] whose pixels in the TRUE cameras (parent `world`) are the clicks (DLT)."""
-    P = []
-    for cam in cameras:
-        R, p = cam.T_parent_cam[:3, :3], cam.T_parent_cam[:3, 3]
-        P.append(cam.K @ np.hstack([R.T, (-R.T @ p)[:, None]]))
-    X = cv2.triangulatePoints(P[0], P[1], np.asarray(left_px, float).reshape(2, 1),
-                              np.asarray(right_px, float).reshape(2, 1)).ravel()
-    return np.asarray(X[:3] / X[3])
-
-
 def reach_errors(summary: dict[str, Any], cameras: tuple[PinholeCamera, PinholeCamera],
                  truth_end_tcp: list[float], marker_goal: np.ndarray) -> dict[str, Any]:
     """3-D and pixel errors of one finished reach."""
     target = summary["targets"][0]
-    goal = triangulate_true(cameras, target["click_left"], target["click_right"])
+    goal = triangulate_world(cameras, target["click_left"], target["click_right"])  # the TRUE cameras
     tcp = np.asarray(truth_end_tcp)
     return {
         "tcp_error_mm": float(np.linalg.norm(tcp - goal) * 1e3),

@@ -4,10 +4,11 @@ Per camera (DESIGN.md, paper Eq. 9), with fingertip marker centres `f_a`, `f_b` 
 ordered so that `f_b` is the one on the image's +u side:
 
     p*    = (f_a + f_b) / 2                          centre [px]
-    theta = atan2(v_b - v, u_b - u)  in (-pi/2, pi/2]  angle of centre -> +u tip [rad]
+    theta = atan2(v_b - v, u_b - u)  in [-pi/2, pi/2)  angle of centre -> +u tip [rad]
 
 The two markers are identical, so theta is defined modulo pi: it jumps by pi when
-the fingers pass through vertical in the image.
+the fingers pass through vertical in the image, where it is -pi/2 (the convention of
+`qpservo.geometry.line_angle`, the one the controller's features use).
 
 Detection never answers confidently when unsure: each candidate blob must be a dark-
 surrounded disc of plausible size, the two blobs must have nearly the same radius
@@ -17,7 +18,6 @@ be nearly as good elsewhere. `found` is `confidence >= min_confidence`.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field, fields, replace
 from typing import Any
@@ -25,6 +25,7 @@ from typing import Any
 import numpy as np
 
 from qpservo.errors import InvalidInputError
+from qpservo.geometry import line_angle
 from qpservo.perception.image import validate_image
 from qpservo.perception.markers import (
     MarkerBlob,
@@ -89,7 +90,7 @@ class GripperDetection:
         fingertips_px: (2, 2) marker centres (u, v) [px], sorted by u (row 1 is the
             +u fingertip); None when not found.
         centre_px: (2,) p* = midpoint of the fingertips [px]; None when not found.
-        angle_rad: theta in (-pi/2, pi/2] [rad]; None when not found.
+        angle_rad: theta in [-pi/2, pi/2) [rad]; None when not found.
         radius_px: mean marker radius [px] (0 when not found).
         confidence: in [0, 1].
         reason: why it was not found ("" when found).
@@ -182,15 +183,12 @@ def _evaluate_pair(
 
 
 def feature_from_fingertips(fingertips_px: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
-    """(fingertips sorted by u, p* [px], theta [rad]) from two fingertip pixels (2, 2)."""
+    """(fingertips sorted by u, p* [px], theta [rad] in [-pi/2, pi/2)) from two fingertip pixels (2, 2)."""
     tips = np.asarray(fingertips_px, dtype=float)
     if tips[1, 0] < tips[0, 0] or (tips[1, 0] == tips[0, 0] and tips[1, 1] < tips[0, 1]):
         tips = tips[::-1].copy()
     centre = tips.mean(axis=0)
-    angle = math.atan2(tips[1, 1] - centre[1], tips[1, 0] - centre[0])
-    if angle <= -math.pi / 2:  # u equal, the +u tip chosen as the lower one: keep (-pi/2, pi/2]
-        angle += math.pi
-    return tips, centre, angle
+    return tips, centre, line_angle(tips[1, 0] - centre[0], tips[1, 1] - centre[1])
 
 
 def _validate_hint(hint: GripperDetection | None) -> GripperDetection | None:

@@ -1,10 +1,10 @@
 """The sim's Zenoh node: publishes what the World renders and measures, applies commands.
 
-Per frame `k` (period `1 / rate_hz`): publish the stereo images, `joint_state` and
-`sim/truth` stamped with sim time and `seq = k`, then advance the physics one
-period. Real-time mode paces physics against the wall clock in ~10 ms chunks and
-applies the latest command, holding still once none arrived for `hold_timeout_s`.
-Lockstep mode waits (at most `lockstep_wait_s` of wall time) for a motion command
+Per frame `k` (period `1 / rate_hz`): publish `joint_state`, the stereo images and
+`sim/truth` stamped with sim time and `seq = k` (`FramePublisher`), then advance the
+physics one period. Real-time mode paces physics against the monotonic clock in ~10 ms
+chunks and applies the latest command, holding still once none arrived for
+`hold_timeout_s`. Lockstep mode waits (at most `lockstep_wait_s` of wall time) for a motion command
 with `frame_seq == k`, applies it (or holds) for exactly one period, and goes on,
 so runs repeat exactly. Gripper commands apply at the next physics chunk; in
 lockstep, one sent before frame k's motion command applies with it.
@@ -12,11 +12,14 @@ lockstep, one sent before frame k's motion command applies with it.
 Zenoh callbacks only decode into `_Inbox` and set an event; the loop thread owns
 the World. Camera info is published at 1 Hz and answered by queryables; resets
 are queued by the `sim/reset` queryable and done between frames.
+
+Two clocks: `sim_time_s` (the World's physics time) stamps everything published, as a
+robot's own clock would; `mono_s` (`time.monotonic()`) paces real time and times the
+hold and lockstep timeouts. Every wire message is encoded or decoded by `qpservo.messages`.
 """
 
 from __future__ import annotations
 
-import json
 import threading
 import time
 from collections import deque
@@ -29,15 +32,22 @@ import zenoh
 
 from qpservo.camera import PinholeCamera
 from qpservo.errors import InvalidInputError
+from qpservo.messages import (
+    JointCommand,
+    decode_gripper,
+    decode_joint_command,
+    encode_camera_info,
+    encode_error,
+    encode_reset_reply,
+)
 from qpservo.transport import namespace
 from qpservo_sim.calibration import perturb_camera
-from qpservo_sim.commands import JointCommand, decode_gripper_command, decode_joint_command
+from qpservo_sim.frame_publisher import JSON, FramePublisher
 from qpservo_sim.noise import JointStateNoise
 from qpservo_sim.world import STEREO, World
 
-JSON = zenoh.Encoding.APPLICATION_JSON
 MAX_LAG_S = 0.25
-"""Real time: a sim this far behind the wall clock stops trying to catch up."""
+"""Real time: a sim this far behind the monotonic clock stops trying to catch up [s]."""
 
 
 @dataclass(frozen=True)
@@ -66,7 +76,7 @@ class NodeConfig:
 class _Motion:
     kind: str  # "velocity" | "acceleration"
     command: JointCommand
-    received_s: float  # time.monotonic()
+    received_mono_s: float
 
 
 class _Inbox:
@@ -129,27 +139,16 @@ class SimNode:
         self.seq = 0
         self._inbox = _Inbox()
         rng = np.random.default_rng(config.seed)
-        self._joint_noise = JointStateNoise(world.scene.joint_noise, config.seed)
         self.published_cameras: dict[str, PinholeCamera] = {
             side: perturb_camera(cam, config.calib_error_mm, config.calib_error_deg, rng)
             for side, cam in zip(STEREO, world.camera_models(), strict=True)
         }
-        self._info = {
-            side: json.dumps(cam.to_info()).encode()
-            for side, cam in self.published_cameras.items()
-        }
+        self._info = {side: encode_camera_info(cam) for side, cam in self.published_cameras.items()}
         ns, block = self.ns, zenoh.CongestionControl.BLOCK
-        self._image_pub = {
-            s: session.declare_publisher(f"{ns}/camera/{s}/image", congestion_control=block)
-            for s in STEREO
-        }
+        self._frames = FramePublisher(session, ns, world, JointStateNoise(world.scene.joint_noise, config.seed))
         self._info_pub = {
             s: session.declare_publisher(f"{ns}/camera/{s}/info", encoding=JSON) for s in STEREO
         }
-        self._state_pub = session.declare_publisher(f"{ns}/joint_state", encoding=JSON,
-                                                    congestion_control=block)
-        self._truth_pub = session.declare_publisher(f"{ns}/sim/truth", encoding=JSON,
-                                                    congestion_control=block)
         self._error_pub = session.declare_publisher(f"{ns}/errors", encoding=JSON,
                                                     congestion_control=block)
         # One subscriber for every command key: Zenoh then runs its callbacks in arrival
@@ -165,8 +164,8 @@ class SimNode:
             session.declare_queryable(f"{ns}/camera/{s}/info", self._answer_info(s)) for s in STEREO
         ]
         self._reset_queryable = session.declare_queryable(f"{ns}/sim/reset")
-        self._next_info_s = 0.0
-        self._frame_wall_s = time.monotonic()
+        self._next_info_mono_s = 0.0
+        self._frame_mono_s = time.monotonic()
         self._applied: _Motion | None = None
 
     # -- Zenoh callbacks: decode, store, return ----------------------------------------
@@ -183,12 +182,12 @@ class SimNode:
     def _on_motion(self, kind: str) -> Callable[[bytes], None]:
         def handle(payload: bytes) -> None:
             cmd = decode_joint_command(payload, kind, self.world.arm_joints)
-            self._inbox.put_motion(_Motion(kind, cmd, time.monotonic()))
+            self._inbox.put_motion(_Motion(kind, cmd, received_mono_s=time.monotonic()))
 
         return handle
 
     def _on_gripper(self, payload: bytes) -> None:
-        self._inbox.put_gripper(decode_gripper_command(payload))
+        self._inbox.put_gripper(decode_gripper(payload))
 
     def _answer_info(self, side: str) -> Callable[[zenoh.Query], None]:
         key = f"{self.ns}/camera/{side}/info"
@@ -206,12 +205,13 @@ class SimNode:
         so frames average exactly `1 / rate_hz` (16 or 17 steps of 2 ms at 30 Hz).
         """
         steps_per_frame = 1.0 / (self.config.rate_hz * self.world.timestep_s)
-        self._frame_wall_s = time.monotonic()
+        self._frame_mono_s = time.monotonic()
         published = 0
         while not stop.is_set() and (max_frames is None or published < max_frames):
             self._serve_resets()
             self._publish_info()
-            self._publish_frame()
+            self._frames.publish(self.seq)
+            self._publish_errors()
             steps = max(1, round((published + 1) * steps_per_frame)
                         - round(published * steps_per_frame))
             published += 1
@@ -221,40 +221,23 @@ class SimNode:
                 self._advance_realtime(steps, stop)
             self.seq += 1
 
-    def _publish_frame(self) -> None:
-        stamp = self.world.time_s
-        encoding = self.world.image_encoding
-        for side, image in zip(STEREO, self.world.camera_images(), strict=True):
-            height, width = image.shape[:2]
-            attachment = {"seq": self.seq, "stamp": stamp, "width": width, "height": height,
-                          "encoding": encoding}
-            self._image_pub[side].put(image.tobytes(), attachment=json.dumps(attachment))
-        state = self._joint_noise.apply(self.world.joint_state())
-        state["seq"] = self.seq
-        self._state_pub.put(json.dumps(state))
-        truth = self.world.truth()
-        truth["seq"] = self.seq
-        self._truth_pub.put(json.dumps(truth))
-        self._publish_errors()
-
     def _publish_info(self) -> None:
-        now = time.monotonic()
-        if now < self._next_info_s:
+        mono_s = time.monotonic()
+        if mono_s < self._next_info_mono_s:
             return
-        self._next_info_s = now + self.config.info_period_s
+        self._next_info_mono_s = mono_s + self.config.info_period_s
         for side, payload in self._info.items():
             self._info_pub[side].put(payload)
 
     def _publish_errors(self) -> None:
         for key, reason in self._inbox.take_errors():
-            message = {"stamp": self.world.time_s, "key": key, "reason": reason}
-            self._error_pub.put(json.dumps(message))
+            self._error_pub.put(encode_error(self.world.time_s, key, reason))
 
     def _serve_resets(self) -> None:
         while (query := self._reset_queryable.try_recv()) is not None:
             self.world.reset()
-            reply = {"stamp": self.world.time_s, "seq": self.seq, "scene": self.world.scene.name}
-            query.reply(f"{self.ns}/sim/reset", json.dumps(reply), encoding=JSON)
+            reply = encode_reset_reply(self.world.time_s, self.seq, self.world.scene.name)
+            query.reply(f"{self.ns}/sim/reset", reply, encoding=JSON)
 
     def _apply(self, motion: _Motion | None) -> None:
         for action in self._inbox.take_gripper():
@@ -272,12 +255,12 @@ class SimNode:
         self._applied = motion
 
     def _advance_lockstep(self, steps: int, stop: threading.Event) -> None:
-        deadline = time.monotonic() + self.config.lockstep_wait_s
+        deadline_mono_s = time.monotonic() + self.config.lockstep_wait_s
         while not stop.is_set():
             motion = self._inbox.motion()
             if motion is not None and motion.command.frame_seq == self.seq:
                 break
-            if time.monotonic() >= deadline:
+            if time.monotonic() >= deadline_mono_s:
                 motion = None
                 break
             self._inbox.wake.wait(timeout=0.01)
@@ -295,23 +278,23 @@ class SimNode:
         while done < steps and not stop.is_set():
             motion = self._inbox.motion()
             fresh = motion is not None and (
-                time.monotonic() - motion.received_s <= self.config.hold_timeout_s
+                time.monotonic() - motion.received_mono_s <= self.config.hold_timeout_s
             )
             self._apply(motion if fresh else None)
             n = min(chunk, steps - done)
             self.world.step_frame(n * dt_s)
             done += n
-            delay_s = self._frame_wall_s + done * dt_s - time.monotonic()
+            delay_s = self._frame_mono_s + done * dt_s - time.monotonic()
             if delay_s > 0.0:
                 stop.wait(delay_s)
-        self._frame_wall_s += steps * dt_s
-        if time.monotonic() - self._frame_wall_s > MAX_LAG_S:  # too slow: do not catch up
-            self._frame_wall_s = time.monotonic()
+        self._frame_mono_s += steps * dt_s
+        if time.monotonic() - self._frame_mono_s > MAX_LAG_S:  # too slow: do not catch up
+            self._frame_mono_s = time.monotonic()
 
     def close(self) -> None:
         """Undeclare everything this node declared."""
-        entities: list[Any] = [*self._image_pub.values(), *self._info_pub.values(),
-                               self._state_pub, self._truth_pub, self._error_pub,
+        self._frames.close()
+        entities: list[Any] = [*self._info_pub.values(), self._error_pub,
                                self._subscriber, *self._queryables, self._reset_queryable]
         for entity in entities:
             entity.undeclare()

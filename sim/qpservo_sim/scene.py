@@ -1,6 +1,7 @@
 """Scenes: a TOML file that composes a MuJoCo model around a robot description.
 
-A scene names the robot (`qpservo/robots/{robot}.xml` + `.toml`, never copied), a
+A scene names the robot (`qpservo/robots/{robot}.xml` + `.toml`, never copied, read by
+`qpservo.robot.RobotSpec` as the controller reads it) and its gripper actuator, a
 stage (an MJCF snippet: floor, table, lights), objects (MJCF snippets attached at
 a pose, each with a body `object` and a site `marker`), the cameras and the start
 pose. Snippet paths resolve against the scene file's folder, then `sim/assets/`.
@@ -17,14 +18,14 @@ from __future__ import annotations
 import math
 import tomllib
 from dataclasses import dataclass, field
-from importlib import resources
 from pathlib import Path
 from typing import Any
 
 import mujoco
 import numpy as np
 
-from qpservo.errors import InvalidConfigError
+from qpservo.errors import InvalidConfigError, RobotModelError
+from qpservo.robot import RobotSpec
 from qpservo_sim.motion import MotionSpec, parse_motion
 
 SCENES_DIR = Path(__file__).parent / "scenes"
@@ -33,33 +34,6 @@ OBJECT_BODY = "object"
 MARKER_SITE = "marker"
 DEFAULT_QUALITY = (("shadowsize", 0), ("offsamples", 0), ("numslices", 16), ("numstacks", 8))
 """`<visual><quality>` for CPU rendering: no shadows, no multisampling, coarser spheres."""
-
-
-@dataclass(frozen=True)
-class RobotInfo:
-    """What the sim needs from `qpservo/robots/{name}.toml` plus the scene's `[robot]`.
-
-    Attributes:
-        controlled_joints: joints driven by velocity commands, in command order.
-        velocity_limits_rad_s: |qdot| bound per controlled joint [rad/s].
-        gripper_joints: finger joints (reported in joint_state).
-        gripper_actuator: actuator of the gripper; ctrl `gripper_open_m` / `gripper_closed_m`
-            ("" if the robot has none), moved toward at `gripper_speed_per_s` (the
-            hand's closing speed, in the actuator's unit per second).
-        tcp_site, fingertip_sites: evaluation sites.
-    """
-
-    name: str
-    mjcf: Path
-    controlled_joints: tuple[str, ...]
-    velocity_limits_rad_s: tuple[float, ...]
-    gripper_joints: tuple[str, ...]
-    gripper_actuator: str
-    gripper_open_m: float
-    gripper_closed_m: float
-    gripper_speed_per_s: float
-    tcp_site: str
-    fingertip_sites: tuple[str, ...]
 
 
 @dataclass(frozen=True)
@@ -109,12 +83,16 @@ class JointNoiseSpec:
 
 @dataclass(frozen=True)
 class Scene:
-    """A parsed scene file. `build_spec()` composes the MuJoCo model."""
+    """A parsed scene file. `build_spec()` composes the MuJoCo model.
+
+    `robot` is the robot's description; `gripper_actuator` (the scene's `[robot]`) the
+    actuator the sim drives to the robot's gripper set-points ("" for none).
+    """
 
     name: str
     description: str
     source: Path
-    robot: RobotInfo
+    robot: RobotSpec
     stage: Path | None
     cameras: tuple[CameraSpec, ...]
     objects: tuple[ObjectSpec, ...]
@@ -127,10 +105,11 @@ class Scene:
     image_encoding: str = "rgb8"
     motion: MotionSpec | None = None
     joint_noise: JointNoiseSpec = field(default_factory=lambda: JointNoiseSpec())
+    gripper_actuator: str = ""
 
     def build_spec(self) -> mujoco.MjSpec:
         """The robot spec with stage, objects and cameras attached; CPU-cheap visuals."""
-        spec = mujoco.MjSpec.from_file(str(self.robot.mjcf))
+        spec = mujoco.MjSpec.from_file(str(self.robot.mjcf_path))
         for key in list(spec.keys):  # robot keyframes do not fit once objects add joints
             spec.delete(key)
         if self.motion is not None:  # a scripted base: its free joint becomes a mocap pose
@@ -252,48 +231,24 @@ def _vec3(value: Any) -> tuple[float, float, float]:
     return (x, y, z)
 
 
-def _load_robot(section: dict[str, Any]) -> RobotInfo:
+def _load_robot(section: dict[str, Any], path: Path) -> tuple[RobotSpec, str]:
+    """The scene's `[robot]`: the robot's description (by name) and its gripper actuator."""
     name = str(section["name"])
-    robots = resources.files("qpservo.robots")
-    toml_file = Path(str(robots.joinpath(f"{name}.toml")))
-    if not toml_file.is_file():
-        raise InvalidConfigError(f"unknown robot {name!r}: no qpservo/robots/{name}.toml")
-    desc = tomllib.loads(toml_file.read_text())
-    joints = tuple(desc["controlled_joints"])
-    limits = tuple(float(v) for v in desc["limits"]["velocity_rad_s"])
-    if len(limits) != len(joints):
-        raise InvalidConfigError(
-            f"{toml_file}: {len(limits)} velocity limits for {len(joints)} joints"
-        )
-    return RobotInfo(
-        name=name,
-        mjcf=toml_file.parent / desc["mjcf"],
-        controlled_joints=joints,
-        velocity_limits_rad_s=limits,
-        gripper_joints=tuple(desc.get("gripper_joints", ())),
-        gripper_actuator=str(section.get("gripper_actuator", "")),
-        # prismatic fingers give metres, hinge fingers (Atlas) radians
-        gripper_open_m=float(desc.get("gripper_open_m", desc.get("gripper_open_rad", 0.0))),
-        gripper_closed_m=float(desc.get("gripper_closed_m", desc.get("gripper_closed_rad", 0.0))),
-        gripper_speed_per_s=_positive(toml_file, desc, ("gripper_speed_m_s", "gripper_speed_rad_s")),
-        tcp_site=str(desc["tcp_site"]),
-        fingertip_sites=tuple(desc.get("fingertip_sites", ())),
-    )
-
-
-def _positive(toml_file: Path, desc: dict[str, Any], keys: tuple[str, ...]) -> float:
-    """The first of `keys` in `desc`, a positive number (raises when none is)."""
-    for key in keys:
-        if key in desc:
-            value = desc[key]
-            if isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value) and value > 0:
-                return float(value)
-            raise InvalidConfigError(f"{toml_file}: {key} must be a positive number, got {value!r}")
-    raise InvalidConfigError(f"{toml_file}: needs one of {list(keys)}")
+    if "/" in name or name.endswith(".toml"):
+        raise InvalidConfigError(f"scene {path}: robot must be a robot name such as 'panda', got {name!r}")
+    try:
+        robot = RobotSpec.load(name)
+    except RobotModelError as exc:
+        raise InvalidConfigError(f"scene {path}: {exc}") from exc
+    actuator = str(section.get("gripper_actuator", ""))
+    if actuator and robot.gripper is None:
+        raise InvalidConfigError(f"scene {path}: gripper_actuator {actuator!r} but robot {name} "
+                                 "has no gripper set-points")
+    return robot, actuator
 
 
 def _parse(data: dict[str, Any], path: Path) -> Scene:
-    robot = _load_robot(data["robot"])
+    robot, gripper_actuator = _load_robot(data["robot"], path)
     cameras = tuple(
         CameraSpec(
             name=str(c["name"]),
@@ -364,4 +319,5 @@ def _parse(data: dict[str, Any], path: Path) -> Scene:
         motion=parse_motion(data["motion"]) if "motion" in data else None,
         joint_noise=JointNoiseSpec(float(noise.get("position_noise_std", 0.0)),
                                    float(noise.get("velocity_noise_std", 0.0))),
+        gripper_actuator=gripper_actuator,
     )

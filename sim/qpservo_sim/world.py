@@ -93,8 +93,8 @@ class World:
         self._arm_act = np.array([self._arm_actuator(n) for n in self.arm_joints])
         kp = self.model.actuator_gainprm[self._arm_act, 0]
         self._kv_over_kp = -self.model.actuator_biasprm[self._arm_act, 2] / kp
-        self._gripper_act = (self._actuator_id(robot.gripper_actuator)
-                             if robot.gripper_actuator else None)
+        self._gripper_act = (self._actuator_id(self.scene.gripper_actuator)
+                             if self.scene.gripper_actuator else None)
         self._gripper_target: float | None = None
         for cam in STEREO:
             if mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_CAMERA, cam) < 0:
@@ -155,10 +155,10 @@ class World:
         if self._gripper_act is not None:
             self.set_gripper(self.scene.start_gripper, at_once=True)
         robot = self.scene.robot
-        closed = self.scene.start_gripper == "close"
-        opening = robot.gripper_closed_m if closed else robot.gripper_open_m
         n_fingers = len(robot.gripper_joints)
-        self.data.qpos[self._qadr[len(self.arm_joints):len(self.arm_joints) + n_fingers]] = opening
+        if robot.gripper is not None:
+            opening = robot.gripper.position(self.scene.start_gripper)
+            self.data.qpos[self._qadr[len(self.arm_joints):len(self.arm_joints) + n_fingers]] = opening
         for name in self.joint_names[len(self.arm_joints) + n_fingers:]:
             value = self._posture.get(name, 0.0)
             self.data.qpos[self._joint(name).qposadr[0]] = value
@@ -249,23 +249,21 @@ class World:
 
     def set_gripper(self, action: str, at_once: bool = False) -> None:
         """`open` or `close` the gripper: a position servo on the finger opening whose
-        set-point moves at the hand's speed (`gripper_speed_per_s`; `at_once`: jumps)."""
-        robot = self.scene.robot
-        targets = {"open": robot.gripper_open_m, "close": robot.gripper_closed_m}
-        if action not in targets:
-            raise InvalidInputError(f"gripper action must be 'open' or 'close', got {action!r}")
-        if self._gripper_act is None:
+        set-point moves at the hand's speed (`GripperSpec.speed_per_s`; `at_once`: jumps)."""
+        gripper = self.scene.robot.gripper
+        if self._gripper_act is None or gripper is None:
             raise InvalidInputError(f"scene {self.scene.name} has no gripper actuator")
-        self._gripper_target = targets[action]
+        self._gripper_target = gripper.position(action)
         if at_once:
             self.data.ctrl[self._gripper_act] = self._gripper_target
 
     def _move_gripper(self, dt_s: float) -> None:
         """Move the gripper set-point toward its target by at most `speed dt`."""
-        if self._gripper_act is None or self._gripper_target is None:
+        gripper = self.scene.robot.gripper
+        if self._gripper_act is None or self._gripper_target is None or gripper is None:
             return
         ctrl = float(self.data.ctrl[self._gripper_act])
-        step = self.scene.robot.gripper_speed_per_s * dt_s
+        step = gripper.speed_per_s * dt_s
         self.data.ctrl[self._gripper_act] = ctrl + float(np.clip(self._gripper_target - ctrl, -step, step))
 
     def step_frame(self, dt_s: float) -> None:

@@ -1,10 +1,10 @@
 """`image_to_command_ms`: from publishing a stereo pair to receiving its joint command,
 through a real router and a real `qpservo serve` process.
 
-The benchmark plays the sim itself (real MuJoCo renders of `ball-1`, commands applied
-to the physics) so it can stamp the moment each pair leaves and match the command by
-`frame_seq`. Targets alternate between two points above the ball so every frame is a
-real perception + QP solve. Reported side by side: the end-to-end figure, the
+The benchmark plays the sim itself (real MuJoCo renders of `ball-1` published by the
+sim's own `FramePublisher`, commands applied to the physics) so it can stamp the moment
+each pair leaves and match the command by `frame_seq`. Targets alternate between two
+points above the ball so every frame is a real perception + QP solve. Reported side by side: the end-to-end figure, the
 service's own arrival-to-publish latency (`latency_ms` in its status) and where that
 went (`stages_ms`: wait for the worker, perception, control, publish).
 """
@@ -19,7 +19,7 @@ from typing import Any
 import numpy as np
 import zenoh
 
-from qpservo.messages import encode, encode_joint_state, image_attachment
+from qpservo.messages import encode_camera_info
 from qpservo_clients.bench.stats import summarize
 from qpservo_clients.launch import Stack
 
@@ -31,6 +31,7 @@ def bench_image_to_command(frames: int = 300, rate_hz: float = 30.0) -> dict[str
     from qpservo_clients.client import ServoClient  # the benchmark drives it like a client
     from qpservo_clients.scenarios import Step
     from qpservo_clients.scripted import click_pixels
+    from qpservo_sim.frame_publisher import FramePublisher
     from qpservo_sim.world import World
 
     world = World("ball-1")
@@ -55,14 +56,13 @@ def bench_image_to_command(frames: int = 300, rate_hz: float = 30.0) -> dict[str
             stack.start("serve", ["serve", "--robot", "panda", "--name", "bench"])
             with ServoClient(name="bench", connect=[stack.endpoint]) as client:
                 session = client.session
-                infos = [encode(c.to_info()) for c in world.camera_models()]
+                infos = [encode_camera_info(c) for c in world.camera_models()]
                 queryables = [
                     session.declare_queryable(f"{NS}/camera/{side}/info", _replier(f"{NS}/camera/{side}/info", info))
                     for side, info in zip(("left", "right"), infos, strict=True)
                 ]
                 sub = session.declare_subscriber(f"{NS}/command/joint_velocity", on_command)
-                publishers = {s: session.declare_publisher(f"{NS}/camera/{s}/image") for s in ("left", "right")}
-                state_pub = session.declare_publisher(f"{NS}/joint_state")
+                publisher = FramePublisher(session, NS, world, truth=False)
                 def on_status(status: dict[str, Any]) -> None:
                     if status.get("state") == "servoing" and status.get("latency_ms") is not None:
                         service_ms.append(status["latency_ms"])
@@ -72,14 +72,12 @@ def bench_image_to_command(frames: int = 300, rate_hz: float = 30.0) -> dict[str
                 client.subscribe(on_status)
                 seq = 0
 
+                def stamp_sent(frame_seq: int) -> None:
+                    sent[frame_seq] = time.perf_counter()
+
                 def publish_frame() -> None:
                     nonlocal seq
-                    left, right = world.render_stereo()
-                    js = world.joint_state()
-                    state_pub.put(encode_joint_state(world.time_s, seq, js["name"], js["position"], js["velocity"]))
-                    sent[seq] = time.perf_counter()
-                    for side, image in (("left", left), ("right", right)):
-                        publishers[side].put(image.tobytes(), attachment=image_attachment(seq, world.time_s, image))
+                    publisher.publish(seq, on_images=stamp_sent)
                     seq += 1
 
                 while (client.status or {}).get("state") != "idle":  # service up and camera info known
@@ -107,7 +105,8 @@ def bench_image_to_command(frames: int = 300, rate_hz: float = 30.0) -> dict[str
                         goal = 1 - goal
                         client.send_target(*(tuple(p) for p in goals[goal]))  # type: ignore[arg-type]
                     time.sleep(max(0.0, period_s - (time.perf_counter() - t0)))
-                entities: list[Any] = [*queryables, sub, *publishers.values(), state_pub]
+                publisher.close()
+                entities: list[Any] = [*queryables, sub]
                 for entity in entities:
                     entity.undeclare()
     finally:

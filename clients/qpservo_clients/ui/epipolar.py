@@ -13,12 +13,7 @@ import numpy as np
 
 from qpservo.camera import PinholeCamera
 from qpservo.errors import InvalidCameraError
-
-
-def skew(t: np.ndarray) -> np.ndarray:
-    """The matrix `[t]x` with `[t]x v = t x v`."""
-    x, y, z = (float(c) for c in t)
-    return np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
+from qpservo.geometry import skew
 
 
 def fundamental_matrix(left: PinholeCamera, right: PinholeCamera) -> np.ndarray:

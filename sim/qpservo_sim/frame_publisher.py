@@ -1,0 +1,71 @@
+"""One simulated robot's frame on Zenoh: its joint state, its stereo images, its ground truth.
+
+Frame `seq` of a `World`, every message stamped with the sim time `sim_time_s`:
+
+    {ns}/joint_state            `encode_joint_state` (through the joint-state noise, if any)
+    {ns}/camera/{side}/image    the raw pixels, attachment `image_attachment(seq, sim_time_s, .)`
+    {ns}/sim/truth              `encode_truth` (evaluation only; `truth=False` leaves it out)
+
+The joint state goes first: a service that pairs the images with their frame's joint state
+then has it when the pair completes. Publishers block rather than drop (a dropped image
+would be a frame the service never answers).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+import zenoh
+
+from qpservo.messages import encode_joint_state, encode_truth, image_attachment
+from qpservo_sim.noise import JointStateNoise
+from qpservo_sim.world import STEREO, World
+
+JSON = zenoh.Encoding.APPLICATION_JSON
+
+
+class FramePublisher:
+    """Publishes `world`'s frames under namespace `ns` on `session` (the caller closes it).
+
+    Args:
+        joint_noise: noise added to the published joint state (None: the true state).
+        truth: also publish `sim/truth`.
+    """
+
+    def __init__(self, session: zenoh.Session, ns: str, world: World,
+                 joint_noise: JointStateNoise | None = None, truth: bool = True) -> None:
+        self.world = world
+        self._joint_noise = joint_noise
+        block = zenoh.CongestionControl.BLOCK
+        self._image_pub = {s: session.declare_publisher(f"{ns}/camera/{s}/image", congestion_control=block)
+                           for s in STEREO}
+        self._state_pub = session.declare_publisher(f"{ns}/joint_state", encoding=JSON, congestion_control=block)
+        self._truth_pub = (session.declare_publisher(f"{ns}/sim/truth", encoding=JSON, congestion_control=block)
+                           if truth else None)
+
+    def publish(self, seq: int, on_images: Callable[[int], None] | None = None) -> None:
+        """Render and publish frame `seq` at the world's current state.
+
+        `on_images(seq)` runs just before the images are handed to Zenoh (where a latency
+        benchmark starts its clock)."""
+        sim_time_s = self.world.time_s
+        images = self.world.camera_images()
+        state = self.world.joint_state()
+        if self._joint_noise is not None:
+            state = self._joint_noise.apply(state)
+        self._state_pub.put(encode_joint_state(sim_time_s, seq, state["name"], state["position"], state["velocity"]))
+        if on_images is not None:
+            on_images(seq)
+        for side, image in zip(STEREO, images, strict=True):
+            self._image_pub[side].put(image.tobytes(), attachment=image_attachment(seq, sim_time_s, image))
+        if self._truth_pub is not None:
+            self._truth_pub.put(encode_truth(seq, self.world.truth()))
+
+    def close(self) -> None:
+        """Undeclare the publishers."""
+        entities: list[Any] = [*self._image_pub.values(), self._state_pub]
+        if self._truth_pub is not None:
+            entities.append(self._truth_pub)
+        for entity in entities:
+            entity.undeclare()
