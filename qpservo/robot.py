@@ -1,10 +1,11 @@
 """The robot the controller knows: an MJCF model plus a TOML spec of what to control.
 
 `RobotSpec` is the TOML next to the MJCF (`qpservo/robots/{name}.toml`): controlled
-joints, fingertip marker sites, limits, the gripper's set-points; the one loader of a
-robot description (the controller, the service and the sim all read it). `RobotModel` wraps a `mink.Configuration` and
-gives what the image features need: frame poses in the world and world-frame point
-Jacobians (`mujoco.mj_jac`; mink's frame Jacobian is in the LOCAL frame).
+joints, fingertip marker sites, limits, the gripper's set-points. It is the one loader of
+a robot description: the controller, the service and the sim all read it. `RobotModel`
+wraps a `mink.Configuration` and gives what the image features need: frame poses in the
+world and world-frame point Jacobians (`mujoco.mj_jac`; mink's frame Jacobian is in the
+LOCAL frame).
 
 Joints a joint state does not mention (a floating base, say) stay at their reference
 value: image features are relative to cameras on the same tree, so they cancel.
