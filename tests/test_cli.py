@@ -2,10 +2,17 @@
 
 from __future__ import annotations
 
+import json
 import subprocess
 import sys
+import time
 
+import zenoh
+
+from qpservo.messages import QPStatus, ServiceStatus
+from qpservo.transport import make_config
 from qpservo_clients.cli import SUBCOMMANDS
+from qpservo_clients.launch import Stack
 
 
 def _modules_after(*args: str) -> subprocess.CompletedProcess[str]:
@@ -37,3 +44,30 @@ def test_an_unknown_subcommand_says_what_was_expected() -> None:
                           timeout=120)
     assert done.returncode == 2
     assert "invalid choice: 'serve-all'" in done.stderr and "status" in done.stderr
+
+
+def _status_printed(endpoint: str, status: ServiceStatus, *flags: str) -> str:
+    """What `qpservo status FLAGS` prints while a stand-in service publishes `status` at 20 Hz."""
+    with zenoh.open(make_config("client", connect=[endpoint])) as session:
+        command = [sys.executable, "-m", "qpservo_clients.cli", "status", "--name", "clitest", "--connect", endpoint,
+                   "--timeout", "20", *flags]
+        with subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True) as process:
+            while process.poll() is None:
+                session.put("qpservo/clitest/status", status.encode())
+                time.sleep(0.05)
+            out, err = process.communicate()
+    assert process.returncode == 0, err
+    return out
+
+
+def test_status_prints_the_fields_or_the_wire_json() -> None:
+    status = ServiceStatus(stamp=12.5, state="halted", reason="feature_lost", target_id="a", queue_ids=("b", "c"),
+                           error=(1.0, -2.0, 3.5, 0.5, 1.5, -4.0), error_norm_px=3.25, initial_error_norm_px=80.0,
+                           frame_seq=41, qp=QPStatus("osqp", 120.0, ("joint_velocity",)))
+    with Stack() as stack:
+        printed = json.loads(_status_printed(stack.endpoint, status, "--json"))
+        assert printed == json.loads(status.encode())
+        assert printed["queue"] == 2 and printed["queue_ids"] == ["b", "c"]
+        plain = _status_printed(stack.endpoint, status).strip()
+    assert plain == ("halted (feature_lost) target=a queue=2 [b,c] |e|=3.25px (start 80.0) frame=41 "
+                     "qp=osqp 120us active=joint_velocity")

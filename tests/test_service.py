@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 import zenoh
 
-from qpservo.messages import encode, encode_joint_state, image_attachment
+from qpservo.messages import ServiceStatus, encode, encode_joint_state, image_attachment
 from qpservo_clients.client import ServoClient
 from qpservo_clients.launch import Stack
 from qpservo_clients.report import results
@@ -40,11 +40,34 @@ def test_queued_targets_are_visited_in_order() -> None:
                         (Step("ball", lift_m=0.20, label="high"), Step("ball", lift_m=0.08, label="low")), "-")
     record = run_scenario(scenario, seed=2)
     assert record.finished, record.failure
-    order = [s["target_id"] for s in record.statuses if s.get("state") == "servoing"]
+    servoing = [s for s in record.statuses if s.state == "servoing"]
+    order = [s.target_id for s in servoing]
     first_low = order.index("1-low")
     assert "0-high" in order[:first_low] and "0-high" not in order[first_low:]
+    # the status carries the queue behind the active target
+    assert {s.queue_ids for s in servoing if s.target_id == "0-high"} == {("1-low",)}
+    assert {s.queue_ids for s in servoing if s.target_id == "1-low"} == {()}
     for target in results(record)["targets"]:
         assert target["reached"] and max(target["final_error_px"]) <= 2.0
+
+
+def test_the_status_after_the_last_arrival_of_an_angle_target_is_in_degrees() -> None:
+    """While servoing, an angle error beyond pi/2 can only be degrees (a line's angle error is
+    wrapped to [-90, 90) deg); once the last target is reached (the service brakes and holds),
+    every status repeats the arrival's error, so its angles stay in degrees too."""
+    scenario = Scenario("angle", "panda", "keyboard-box",
+                        (Step("keyboard_box", angle_deg=30.0, lift_m=0.08, label="approach"),), "-")
+    record = run_scenario(scenario, seed=0)
+    assert record.finished, record.failure
+    mine = [s for s in record.statuses if s.target_id == "0-approach" and s.error]
+    assert all(len(s.error) == 6 for s in mine)
+    servoing = [max(abs(s.error[2]), abs(s.error[5])) for s in mine if s.state == "servoing"]
+    assert max(servoing) > 10.0, f"the angle error is not in degrees while servoing: {servoing[:5]}"
+    converged = [s for s in mine if s.state == "converged"]
+    assert len(converged) >= 3, "too few statuses after the arrival to judge"
+    arrival = converged[0]
+    assert 0.01 < max(abs(arrival.error[2]), abs(arrival.error[5])) <= 2.0, arrival.error
+    assert all(s.error == arrival.error for s in converged[1:]), [s.error for s in converged[:3]]
 
 
 def _truth(client: ServoClient) -> dict[str, Any]:
@@ -79,22 +102,22 @@ def test_stale_images_halt_within_0_3_s_and_motion_resumes() -> None:
                 "qpservo/panda/command/joint_velocity",
                 lambda s: commands.append((time.monotonic(), json.loads(s.payload.to_bytes())["velocity"])),
             )
-            client.wait_until(lambda s: s["state"] == "idle", 60)
+            client.wait_until(lambda s: s.state == "idle", 60)
             left, right = _click_above_ball(client, 0.2)  # free space: nothing to bump into
             client.send_target(left, right)
-            client.wait_until(lambda s: s["state"] == "servoing" and s["error_norm_px"] > 50, 10)
+            client.wait_until(lambda s: s.state == "servoing" and s.error_norm_px > 50, 10)
             frozen_at = time.monotonic()
             os.kill(sim.pid, signal.SIGSTOP)
-            halted = client.wait_until(lambda s: s["state"] == "halted", 2.0)
+            halted = client.wait_until(lambda s: s.state == "halted", 2.0)
             halted_after_s = time.monotonic() - frozen_at
-            assert halted["reason"] == "stale_images"
+            assert halted.reason == "stale_images"
             assert halted_after_s <= 0.3
             _wait(lambda: commands and commands[-1][0] > frozen_at and max(map(abs, commands[-1][1])) == 0.0, 1.0)
             assert commands[-1][0] - frozen_at <= 0.5, "zero velocity soon after the halt"
             os.kill(sim.pid, signal.SIGCONT)
-            client.wait_until(lambda s: s["state"] == "servoing", 3.0)
-            final = client.wait_until(lambda s: s["state"] == "converged", 30.0)
-            assert final["error_norm_px"] <= 2.0 * math.sqrt(2)
+            client.wait_until(lambda s: s.state == "servoing", 3.0)
+            final = client.wait_until(lambda s: s.state == "converged", 30.0)
+            assert final.error_norm_px <= 2.0 * math.sqrt(2)
             sub.undeclare()
 
 
@@ -139,13 +162,13 @@ def test_hidden_fingertip_halts_with_feature_lost_and_resumes() -> None:
         with ServoClient(name="occl", connect=[stack.endpoint]) as client:
             cams = FakeCameras(client.session, "qpservo/occl")
 
-            def stream_until(state: str, timeout_s: float) -> dict[str, Any]:
+            def stream_until(state: str, timeout_s: float) -> ServiceStatus:
                 deadline = time.monotonic() + timeout_s
                 while time.monotonic() < deadline:
                     cams.publish()
                     time.sleep(1 / 30)
-                    status = client.status or {}
-                    if status.get("state") == state:
+                    status = client.status
+                    if status is not None and status.state == state:
                         return status
                 raise AssertionError(f"no {state!r} within {timeout_s} s; last status {client.status}")
 
@@ -155,7 +178,7 @@ def test_hidden_fingertip_halts_with_feature_lost_and_resumes() -> None:
                 client.send_target(marker["left"], marker["right"])
                 stream_until("servoing", 5)
                 cams.occlude = True
-                assert stream_until("halted", 2)["reason"] == "feature_lost"
+                assert stream_until("halted", 2).reason == "feature_lost"
                 cams.occlude = False
                 stream_until("servoing", 2)
             finally:
@@ -213,7 +236,7 @@ def test_hostile_input_is_rejected_one_error_each_and_service_keeps_working() ->
         stack.start("sim", ["sim", "panda", "--scene", "ball-1", "--lockstep"])
         stack.start("serve", ["serve", "--robot", "panda"])
         with ServoClient(connect=[stack.endpoint]) as client:
-            client.wait_until(lambda s: s["state"] == "idle", 60)
+            client.wait_until(lambda s: s.state == "idle", 60)
             sent = 0
             for key in keys:
                 for payload, attachment in hostile_payloads(f"qpservo/panda/{key}", 200, rng):
@@ -229,10 +252,11 @@ def test_hostile_input_is_rejected_one_error_each_and_service_keeps_working() ->
             stack.check_alive()
             marker = _truth(client)["objects"]["ball"]["marker_px"]
             target_id = client.send_target(marker["left"], marker["right"])
-            final = client.wait_until(lambda s: s["target_id"] == target_id and s["state"] == "converged", 60)
-            assert final["error_norm_px"] <= 2.0 * math.sqrt(2)
+            final = client.wait_until(lambda s: s.target_id == target_id and s.state == "converged", 60)
+            assert final.error_norm_px <= 2.0 * math.sqrt(2)
             # the Panda's cameras are fixed: the target stays where it was clicked
-            assert np.allclose(final["target_px"], [marker["left"], marker["right"]])
-            stages = final["stages_ms"]
+            assert np.allclose(final.target_px, [marker["left"], marker["right"]])
+            stages = final.stages_ms
             assert set(stages) == {"wait", "perception", "control", "publish"}
-            assert all(v >= 0.0 for v in stages.values()) and sum(stages.values()) == pytest.approx(final["latency_ms"])
+            assert all(v >= 0.0 for v in stages.values()) and sum(stages.values()) == pytest.approx(final.latency_ms)
+            assert client.rejected_statuses() == []

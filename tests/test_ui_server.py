@@ -18,7 +18,7 @@ import pytest
 import zenoh
 
 from qpservo.camera import PinholeCamera, look_at
-from qpservo.messages import encode, image_attachment
+from qpservo.messages import ServiceStatus, TargetRequest, encode, encode_target, image_attachment
 from qpservo.transport import make_config
 from qpservo_clients.launch import Stack
 from qpservo_clients.ui.app import UIApp
@@ -37,10 +37,23 @@ def info(side: str) -> dict[str, Any]:
 
 @dataclass
 class Robot:
-    """The stand-in robot's session and every `{ns}/target` message it heard."""
+    """The stand-in robot's session, every `{ns}/target` message it heard, and its `{ns}/queue`
+    queryable: `queue_reply` is what it answers (None: it does not answer), `queue_asked` counts."""
 
     session: zenoh.Session
     heard: list[bytes] = field(default_factory=list)
+    queue_reply: bytes | None = None
+    queue_asked: int = 0
+
+    def answer_queue(self, query: zenoh.Query) -> None:
+        self.queue_asked += 1
+        if self.queue_reply is not None:
+            query.reply(f"{NS}/queue", self.queue_reply)
+
+    def publish_status(self, target_id: str | None, queue_ids: tuple[str, ...], state: str = "servoing") -> None:
+        status = ServiceStatus(stamp=time.time(), state=state, target_id=target_id, queue_ids=queue_ids,
+                               error=(1.0, 2.0, 3.0, 4.0))
+        self.session.put(f"{NS}/status", status.encode())
 
 
 @pytest.fixture(scope="module")
@@ -62,6 +75,7 @@ def robot(endpoint: str) -> Iterator[Robot]:
     ]
     robot = Robot(zenoh_session)
     sub = zenoh_session.declare_subscriber(f"{NS}/target", lambda s: robot.heard.append(s.payload.to_bytes()))
+    queryables.append(zenoh_session.declare_queryable(f"{NS}/queue", robot.answer_queue))
     time.sleep(0.5)  # let the router learn the subscription before anything is published
     yield robot
     sub.undeclare()
@@ -199,16 +213,82 @@ def test_service_errors_are_relayed_to_the_page(ui: UIApp, robot: Robot) -> None
     assert rejected["reason"] == "left pixel is outside" and rejected["source"] == "service"
 
 
-def test_the_queue_listing_follows_the_status(ui: UIApp, robot: Robot) -> None:
-    for target_id, mode in (("a", "replace"), ("b", "queue"), ("c", "queue")):
-        robot.session.put(f"{NS}/target", json.dumps({"id": target_id, "left": [10, 10], "right": [12, 10],
-                                              "mode": mode}).encode())
+def queue_target(target_id: str, angle_deg: float | None = None) -> TargetRequest:
+    return TargetRequest(target_id, (10.0, 10.0), (12.0, 10.0), angle_deg, "queue", None, 2.0)
+
+
+def queue_reply(*targets: TargetRequest) -> bytes:
+    """What a service answers on `{ns}/queue`: the active target, then the queue."""
+    items = [json.loads(encode_target(t)) for t in targets]
+    return encode({"active": items[0] if items else None, "queue": items[1:]})
+
+
+def wait_for(predicate: Any, what: str, timeout_s: float = 5.0) -> None:
+    deadline = time.monotonic() + timeout_s
+    while not predicate():
+        assert time.monotonic() < deadline, f"no {what} within {timeout_s} s"
+        time.sleep(0.02)
+
+
+def listing_when(ui: UIApp, predicate: Any) -> dict[str, Any]:
+    """The page's queue listing once `predicate(listing)` holds."""
+    wait_for(lambda: predicate(ui.hub.get("targets") or {}), "queue listing as expected")
+    return dict(ui.hub.get("targets"))
+
+
+def test_the_queue_listing_is_the_services_asked_when_its_ids_change(ui: UIApp, robot: Robot) -> None:
+    a, b, c = queue_target("a"), queue_target("b", 45.0), queue_target("c")
+    robot.queue_reply = queue_reply(a, b, c)
+    robot.publish_status("a", ("b", "c"))
+    listing = listing_when(ui, lambda t: [q["id"] for q in t.get("queue", [])] == ["b", "c"])
+    assert listing["active"]["id"] == "a" and listing["active"]["left"] == [10.0, 10.0]
+    assert listing["queue"][0]["angle_deg"] == 45.0
+    # the same ids again: nothing to ask
+    asked = robot.queue_asked
+    for _ in range(5):
+        robot.publish_status("a", ("b", "c"))
     time.sleep(0.3)
-    robot.session.put(f"{NS}/status", encode({"stamp": 2.0, "state": "servoing", "target_id": "a", "queue": 2,
-                                       "error": [1.0, 2.0, 3.0, 4.0]}))
-    deadline = time.monotonic() + 5
-    while (ui.hub.get("targets") or {}).get("queue", []) == [] and time.monotonic() < deadline:
-        time.sleep(0.05)
-    listing = ui.hub.get("targets")
-    assert listing["active"]["id"] == "a"
-    assert [t["id"] for t in listing["queue"]] == ["b", "c"]
+    assert robot.queue_asked == asked
+    # a arrived: b is active, c waits (asked again)
+    robot.queue_reply = queue_reply(b, c)
+    robot.publish_status("b", ("c",))
+    listing = listing_when(ui, lambda t: (t.get("active") or {}).get("id") == "b")
+    assert [q["id"] for q in listing["queue"]] == ["c"] and listing["active"]["angle_deg"] == 45.0
+    assert robot.queue_asked == asked + 1
+
+
+def test_clear_queue_resends_the_active_target_the_service_listed(ui: UIApp, robot: Robot) -> None:
+    a, b = queue_target("ca", 30.0), queue_target("cb")
+    robot.queue_reply = queue_reply(a, b)
+    robot.publish_status("ca", ("cb",))
+    listing_when(ui, lambda t: (t.get("active") or {}).get("id") == "ca")
+    before = len(robot.heard)
+    code, answer = post(ui, "clear_queue", {})
+    assert code == 200 and answer["cleared"] == 1 and answer["id"] == "ca", answer
+    assert heard_after(robot, before) == [{"id": "ca", "left": [10.0, 10.0], "right": [12.0, 10.0], "angle_deg": 30.0,
+                                           "mode": "replace", "on_arrival": None, "tolerance_px": 2.0}]
+
+
+def test_a_service_without_the_queue_queryable_gets_its_ids_listed(ui: UIApp, robot: Robot) -> None:
+    robot.queue_reply = None  # an older service: no answer
+    robot.publish_status("x", ("y", "z"), state="halted")
+    listing = listing_when(ui, lambda t: (t.get("active") or {}).get("id") == "x")
+    assert listing == {"active": {"id": "x"}, "queue": [{"id": "y"}, {"id": "z"}]}
+    code, answer = post(ui, "clear_queue", {})  # nothing to re-send it from
+    assert code == 400 and f"{NS}/queue" in answer["error"]
+
+
+def test_a_status_that_does_not_decode_is_reported_not_shown(ui: UIApp, robot: Robot) -> None:
+    robot.publish_status("s", ())
+    listing_when(ui, lambda t: (t.get("active") or {}).get("id") == "s")
+    robot.session.put(f"{NS}/status", encode({"stamp": 3.0, "state": "dancing", "target_id": "bad"}))
+    wait_for(lambda: [r for r in ui.hub.events("rejected") if r["key"] == f"{NS}/status"], "a report on the page")
+    rejected = [r for r in ui.hub.events("rejected") if r["key"] == f"{NS}/status"]
+    assert "state must be one of" in rejected[0]["reason"] and rejected[0]["source"] == "ui"
+    status = ui.feed.status()
+    assert status is not None and status.target_id == "s"  # the last good status stays
+    # the page's ServoClient (same session) ignored it too, and says why
+    wait_for(ui.client.rejected_statuses, "the client to count it")
+    assert "state must be one of" in ui.client.rejected_statuses()[0]
+    client_status = ui.client.status
+    assert client_status is not None and client_status.target_id == "s"

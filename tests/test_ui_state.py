@@ -1,13 +1,17 @@
-"""UI server state: the latest-only `Hub` and the `TargetBook` queue listing."""
+"""UI server state: the latest-only `Hub` and the page's queue listing (status ids + `{ns}/queue`)."""
 
 from __future__ import annotations
 
+import json
 import threading
 import time
 
-from qpservo.messages import TargetRequest
+import pytest
+
+from qpservo.errors import InvalidInputError
+from qpservo.messages import ServiceStatus, TargetRequest, encode, encode_target
 from qpservo_clients.ui.hub import Hub
-from qpservo_clients.ui.targets import TargetBook
+from qpservo_clients.ui.targets import decode_queue_reply, describe, page_listing
 
 
 def test_a_slow_reader_gets_only_the_newest_frame_but_every_event() -> None:
@@ -33,30 +37,43 @@ def test_a_waiting_reader_wakes_on_a_change() -> None:
     assert time.monotonic() - started < 1.0
 
 
-def target(target_id: str, mode: str = "queue") -> TargetRequest:
-    return TargetRequest(target_id, (10.0, 20.0), (12.0, 21.0), None, mode, None, 2.0)
+def target(target_id: str, angle_deg: float | None = None) -> TargetRequest:
+    return TargetRequest(target_id, (10.0, 20.0), (12.0, 21.0), angle_deg, "queue", "close", 2.0)
 
 
-def test_the_queue_listed_is_what_follows_the_active_target() -> None:
-    book = TargetBook()
-    for request in (target("a", "replace"), target("b"), target("c")):
-        book.heard(request)
-    listing = book.listing({"target_id": "a", "queue": 2})
-    assert listing["active"]["id"] == "a"
-    assert [t["id"] for t in listing["queue"]] == ["b", "c"]
-    # b became active: one left
-    assert [t["id"] for t in book.listing({"target_id": "b", "queue": 1})["queue"]] == ["c"]
-    # replace drops the queue
-    book.heard(target("d", "replace"))
-    assert book.listing({"target_id": "d", "queue": 0}) == {
-        "active": book.listing({"target_id": "d", "queue": 0})["active"], "queue": [], "unlisted": 0}
-    assert book.find("b") is not None and book.find("zz") is None
+def reply(active: TargetRequest | None, *queue: TargetRequest) -> bytes:
+    """A `{ns}/queue` reply as the service writes it (each target by `encode_target`)."""
+    return encode({"active": json.loads(encode_target(active)) if active else None,
+                   "queue": [json.loads(encode_target(t)) for t in queue]})
 
 
-def test_targets_sent_before_the_page_started_are_counted_not_invented() -> None:
-    book = TargetBook()
-    book.heard(target("x"))  # queued behind an active target this page never heard
-    listing = book.listing({"target_id": "old", "queue": 3})
-    assert listing["active"] is None
-    assert [t["id"] for t in listing["queue"]] == ["x"]
-    assert listing["unlisted"] == 2
+SIZES = [(320, 240), (320, 240)]
+
+
+def test_the_listing_is_the_status_ids_in_order_with_the_services_details() -> None:
+    known = decode_queue_reply(reply(target("a"), target("b", 45.0), target("c")), SIZES)
+    assert known["b"] == target("b", 45.0)
+    status = ServiceStatus(stamp=1.0, state="servoing", target_id="a", queue_ids=("c", "b"))
+    listing = page_listing(status, known)
+    assert listing["active"] == describe(target("a"))
+    assert [t["id"] for t in listing["queue"]] == ["c", "b"]  # the status's order, not the reply's
+    assert listing["queue"][1]["angle_deg"] == 45.0 and listing["queue"][1]["left"] == [10.0, 20.0]
+
+
+def test_without_details_the_ids_are_listed_alone() -> None:
+    status = ServiceStatus(stamp=1.0, state="halted", reason="stopped", target_id="x", queue_ids=("y",))
+    assert page_listing(status, {}) == {"active": {"id": "x"}, "queue": [{"id": "y"}]}
+    assert page_listing(ServiceStatus(stamp=1.0, state="idle"), {}) == {"active": None, "queue": []}
+    assert page_listing(None, {}) == {"active": None, "queue": []}
+
+
+@pytest.mark.parametrize("payload,reason", [
+    (b"[]", "expected a JSON object"),
+    (b'{"active": null}', "queue reply must be"),
+    (b'{"active": 3, "queue": []}', "queue reply must be"),
+    (b'{"active": null, "queue": [{"left": [1, 2], "right": [1, 2]}]}', "with an id"),
+    (b'{"active": null, "queue": [{"id": "a", "left": [400, 2], "right": [1, 2]}]}', "outside the 320x240 image"),
+])
+def test_a_bad_queue_reply_is_refused_with_a_reason(payload: bytes, reason: str) -> None:
+    with pytest.raises(InvalidInputError, match=reason):
+        decode_queue_reply(payload, SIZES)

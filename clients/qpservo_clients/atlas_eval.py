@@ -37,7 +37,8 @@ from typing import Any
 import numpy as np
 
 from qpservo.features import wrap_line_angle
-from qpservo_clients.report import per_camera_errors, write_report
+from qpservo.messages import ServiceStatus
+from qpservo_clients.report import REACHED_STATES, per_camera_errors, write_report
 from qpservo_clients.scenarios import SCENARIOS, Scenario
 from qpservo_clients.scripted import RunRecord, run_scenario
 
@@ -149,9 +150,9 @@ def atlas_metrics(record: RunRecord, log: AtlasTruthLog, hold_s: float, q_min: n
     t_click = float(record.truth_start["stamp"])
     marker0 = np.array([record.truth_start["objects"][log.obj]["marker_px"][s] for s in SIDES], float)
     offset = np.array([target.left_px, target.right_px], float) - marker0
-    mine = [s for s in record.statuses if s.get("target_id") == target.id and s.get("frame_stamp") is not None
-            and s.get("error")]
-    arrived = [s for s in mine if s.get("state") in ("converged", "grasping")]
+    mine = [(s.frame_stamp, s) for s in record.statuses
+            if s.target_id == target.id and s.frame_stamp is not None and s.error]
+    arrived = [t for t, s in mine if s.state in REACHED_STATES]
     frames = log.between(t_click, float(record.truth_end["stamp"]))
     in_view = all(f["tips"] is not None and bool(np.all((f["tips"][..., 0] >= 0) & (f["tips"][..., 0] <= width - 1)
                                                      & (f["tips"][..., 1] >= 0) & (f["tips"][..., 1] <= height - 1)))
@@ -161,7 +162,7 @@ def atlas_metrics(record: RunRecord, log: AtlasTruthLog, hold_s: float, q_min: n
     out.update(
         click_offset_px=np.linalg.norm(offset, axis=1).tolist(),
         in_view=in_view,
-        feature_lost_frames=sum(1 for s in record.statuses if s.get("reason") == "feature_lost"),
+        feature_lost_frames=sum(1 for s in record.statuses if s.reason == "feature_lost"),
         joint_margin_rad=margin,
         frames=len(frames),
     )
@@ -170,7 +171,7 @@ def atlas_metrics(record: RunRecord, log: AtlasTruthLog, hold_s: float, q_min: n
         out["start_error_px"] = np.linalg.norm(f0["tips"].mean(axis=1) - f0["marker"] - offset, axis=1).tolist()
     if not arrived:
         return out
-    t_arrival = float(arrived[0]["frame_stamp"])
+    t_arrival = arrived[0]
     hold = [f for f in log.between(t_arrival, t_arrival + hold_s) if f["tips"] is not None]
     if not hold:
         return out
@@ -178,8 +179,8 @@ def atlas_metrics(record: RunRecord, log: AtlasTruthLog, hold_s: float, q_min: n
     marker = np.array([f["marker"] for f in hold])
     tcp = np.array([f["tcp"] for f in hold])
     err = np.linalg.norm(p_true - marker - offset, axis=2)
-    held = [s for s in mine if t_arrival - 1e-9 <= s["frame_stamp"] <= t_arrival + hold_s + 1e-9]
-    measured = np.array([per_camera_errors(s["error"])[0] for s in held])
+    held = [s for t, s in mine if t_arrival - 1e-9 <= t <= t_arrival + hold_s + 1e-9]
+    measured = np.array([per_camera_errors(s.error)[0] for s in held])
     out.update(
         reached=True,
         time_to_converge_s=t_arrival - t_click,
@@ -222,7 +223,7 @@ def check_atlas(metrics: dict[str, Any]) -> list[str]:
 
 
 def run_atlas_trial(seed: int, out_dir: Path, random_start: bool = False, scenario: Scenario | None = None,
-                    progress: Callable[[dict[str, Any]], None] | None = None,
+                    progress: Callable[[ServiceStatus], None] | None = None,
                     timeout_s: float = 240.0, lockstep: bool = True) -> dict[str, Any]:
     """One trial (walk end and sway from `seed`; click noise from `seed`); writes `out_dir`
     (a `report.write_report` folder plus `atlas.json`) and returns its summary."""

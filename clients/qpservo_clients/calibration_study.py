@@ -29,6 +29,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from qpservo.camera import PinholeCamera
+from qpservo.messages import ServiceStatus
 from qpservo_clients.evaluation import JointLimits, run_trial
 from qpservo_clients.scenarios import Scenario, Step
 from qpservo_clients.scripted import true_cameras
@@ -79,7 +80,7 @@ def reach_errors(summary: dict[str, Any], cameras: tuple[PinholeCamera, PinholeC
 
 
 def run_study(out_dir: Path, levels: tuple[tuple[float, float], ...], seeds: list[int],
-              on_status: Callable[[str, dict[str, Any]], None] | None = None,
+              on_status: Callable[[str, ServiceStatus], None] | None = None,
               on_done: Callable[[dict[str, Any]], None] | None = None) -> list[dict[str, Any]]:
     """Every (level, seed, method); returns one row per run."""
     cameras = true_cameras(REACH.scene)

@@ -2,14 +2,17 @@
 
     with ServoClient(name="panda", connect=["tcp/127.0.0.1:7447"]) as client:
         target_id = client.send_target((412, 288), (396, 291), on_arrival="close")
-        status = client.wait_until(lambda s: s["state"] == "converged", timeout_s=30)
+        status = client.wait_until(lambda s: s.state == "converged", timeout_s=30)
 
-Subscriptions keep only the latest status (and the last errors); callbacks never block.
+Statuses are `ServiceStatus` objects (decoded and validated as they arrive; one that does
+not decode is logged and counted in `rejected_statuses`, never handed out). Subscriptions
+keep only the latest status (and the last errors); callbacks never block.
 """
 
 from __future__ import annotations
 
 import json
+import logging
 import threading
 import time
 import uuid
@@ -21,12 +24,12 @@ from typing import Any
 import zenoh
 
 from qpservo.errors import InvalidInputError, QPServoError
-from qpservo.messages import TARGET_MODES, TargetRequest, encode, encode_target
+from qpservo.messages import TARGET_MODES, ServiceStatus, TargetRequest, encode, encode_target
 from qpservo.transport import make_config, namespace
 
 JSON = zenoh.Encoding.APPLICATION_JSON
-Status = dict[str, Any]
 ERRORS_KEPT = 10000
+LOG = logging.getLogger(__name__)
 
 
 class ServoTimeoutError(QPServoError, TimeoutError):
@@ -47,9 +50,10 @@ class ServoClient:
         self._own_session = session is None
         self.session = session or zenoh.open(make_config("client", connect=connect, config_file=zenoh_config))
         self._lock = threading.Condition()
-        self._status: Status | None = None
+        self._status: ServiceStatus | None = None
         self._errors: deque[dict[str, Any]] = deque(maxlen=ERRORS_KEPT)
-        self._listeners: list[Callable[[Status], None]] = []
+        self._rejected_statuses: deque[str] = deque(maxlen=ERRORS_KEPT)
+        self._listeners: list[Callable[[ServiceStatus], None]] = []
         self._subscribers = [
             self.session.declare_subscriber(f"{self.ns}/status", self._on_status),
             self.session.declare_subscriber(f"{self.ns}/errors", self._on_error),
@@ -97,8 +101,11 @@ class ServoClient:
     # ------------------------------------------------------------------- status
     def _on_status(self, sample: zenoh.Sample) -> None:
         try:
-            status = json.loads(sample.payload.to_bytes())
-        except ValueError:
+            status = ServiceStatus.decode(sample.payload.to_bytes())
+        except InvalidInputError as exc:
+            LOG.warning("ignored a status on %s/status that does not decode: %s", self.ns, exc)
+            with self._lock:
+                self._rejected_statuses.append(str(exc))
             return
         with self._lock:
             self._status = status
@@ -116,21 +123,31 @@ class ServoClient:
             self._errors.append(error)
             self._lock.notify_all()
 
-    def subscribe(self, listener: Callable[[Status], None]) -> None:
+    def subscribe(self, listener: Callable[[ServiceStatus], None]) -> None:
         """Call `listener(status)` on every status (from Zenoh's thread: keep it short)."""
         with self._lock:
             self._listeners.append(listener)
 
     @property
-    def status(self) -> Status | None:
+    def status(self) -> ServiceStatus | None:
         with self._lock:
             return self._status
+
+    def in_state(self, *states: str) -> bool:
+        """Whether the latest status's `state` is one of `states` (False before any status)."""
+        with self._lock:
+            return self._status is not None and self._status.state in states
+
+    def rejected_statuses(self) -> list[str]:
+        """Why each status that did not decode was ignored (oldest first)."""
+        with self._lock:
+            return list(self._rejected_statuses)
 
     def errors(self) -> list[dict[str, Any]]:
         with self._lock:
             return list(self._errors)
 
-    def wait_until(self, predicate: Callable[[Status], bool], timeout_s: float) -> Status:
+    def wait_until(self, predicate: Callable[[ServiceStatus], bool], timeout_s: float) -> ServiceStatus:
         """Block until a status satisfies `predicate`; raise `ServoTimeoutError` after `timeout_s`."""
         deadline = time.monotonic() + timeout_s
         with self._lock:

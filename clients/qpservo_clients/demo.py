@@ -10,10 +10,10 @@ from __future__ import annotations
 import argparse
 import sys
 from pathlib import Path
-from typing import Any
 
 from tqdm import tqdm
 
+from qpservo.messages import ServiceStatus
 from qpservo_clients.atlas_eval import report_section, run_atlas_trial
 from qpservo_clients.report import TABLE_HEADER, table_rows, write_report
 from qpservo_clients.scenarios import SCENARIOS
@@ -36,9 +36,9 @@ def run(args: argparse.Namespace) -> int:
     out = args.out or Path("reports") / scenario.name
     bar = tqdm(total=None, bar_format="{desc} [{elapsed}]", file=sys.stderr, mininterval=0.5)
 
-    def progress(status: dict[str, Any]) -> None:
-        bar.set_description_str(f"{scenario.name}: {status.get('state')} {status.get('target_id') or ''} "
-                                f"|e| = {status.get('error_norm_px', 0.0):6.1f} px", refresh=False)
+    def progress(status: ServiceStatus) -> None:
+        bar.set_description_str(f"{scenario.name}: {status.state} {status.target_id or ''} "
+                                f"|e| = {status.error_norm_px:6.1f} px", refresh=False)
         bar.update(0)
 
     if scenario.robot == "atlas":  # Table V: the error over the hold, measured and true

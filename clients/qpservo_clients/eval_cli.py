@@ -23,6 +23,7 @@ from typing import Any
 
 from tqdm import tqdm
 
+from qpservo.messages import ServiceStatus
 from qpservo_clients import atlas_eval, calibration_study, eval_report
 from qpservo_clients.evaluation import PAPER_SCENARIOS, paper_trials
 
@@ -59,9 +60,9 @@ def run(args: argparse.Namespace) -> int:
     bar = tqdm(total=len(scenarios) * len(seeds) + n_study, unit="run", file=sys.stderr, mininterval=0.5,
                bar_format="{l_bar}{bar:20}| {n_fmt}/{total_fmt} [{elapsed}<{remaining}] {postfix}")
 
-    def status(label: str, s: dict[str, Any]) -> None:
+    def status(label: str, s: ServiceStatus) -> None:
         bar.set_description_str(label, refresh=False)
-        bar.set_postfix_str(f"{s.get('state')} |e| = {s.get('error_norm_px', 0.0):6.1f} px", refresh=False)
+        bar.set_postfix_str(f"{s.state} |e| = {s.error_norm_px:6.1f} px", refresh=False)
         bar.update(0)
 
     def done(_: dict[str, Any]) -> None:

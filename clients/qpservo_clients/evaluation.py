@@ -24,7 +24,8 @@ from typing import Any
 
 import numpy as np
 
-from qpservo_clients.report import write_report
+from qpservo.messages import ServiceStatus
+from qpservo_clients.report import REACHED_STATES, write_report
 from qpservo_clients.scenarios import SCENARIOS, Scenario
 from qpservo_clients.scripted import RunRecord, run_scenario
 
@@ -96,12 +97,11 @@ class JointLimits:
 
 def _target_window(record: RunRecord, target_id: str) -> tuple[float, float, float | None] | None:
     """(first, last, arrival) sim time of the statuses about `target_id` [s]."""
-    stamps = [s["frame_stamp"] for s in record.statuses
-              if s.get("target_id") == target_id and s.get("frame_stamp") is not None and s.get("error")]
+    stamped = [(s.frame_stamp, s) for s in record.statuses if s.target_id == target_id and s.frame_stamp is not None]
+    stamps = [t for t, s in stamped if s.error]
     if not stamps:
         return None
-    arrived = [s["frame_stamp"] for s in record.statuses if s.get("target_id") == target_id
-               and s.get("state") in ("converged", "grasping") and s.get("frame_stamp") is not None]
+    arrived = [t for t, s in stamped if s.state in REACHED_STATES]
     return min(stamps), max(stamps), (min(arrived) if arrived else None)
 
 
@@ -180,7 +180,7 @@ def check_trial(summary: dict[str, Any]) -> list[str]:
 
 
 def run_trial(scenario: Scenario, seed: int, out_dir: Path, limits: JointLimits,
-              progress: Callable[[dict[str, Any]], None] | None = None, timeout_s: float = 240.0,
+              progress: Callable[[ServiceStatus], None] | None = None, timeout_s: float = 240.0,
               sim_args: tuple[str, ...] = (), serve_args: tuple[str, ...] = ()) -> dict[str, Any]:
     """One trial end to end; writes `out_dir` (report folder) and returns its summary."""
     log = TruthLog()
@@ -198,7 +198,7 @@ def run_trial(scenario: Scenario, seed: int, out_dir: Path, limits: JointLimits,
 
 
 def paper_trials(out_dir: Path, seeds: list[int], scenarios: tuple[str, ...] = PAPER_SCENARIOS,
-                 on_status: Callable[[str, dict[str, Any]], None] | None = None,
+                 on_status: Callable[[str, ServiceStatus], None] | None = None,
                  on_done: Callable[[dict[str, Any]], None] | None = None) -> list[dict[str, Any]]:
     """Every scenario of `scenarios` once per seed; trial folders `out_dir/trials/NAME-sSEED`."""
     limits: dict[str, JointLimits] = {}

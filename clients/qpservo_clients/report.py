@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import json
 import math
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -29,7 +30,7 @@ from qpservo_clients.scripted import RunRecord, Snapshot, TargetRecord
 REACHED_STATES = ("converged", "grasping")
 
 
-def per_camera_errors(error: list[float]) -> tuple[list[float], list[float | None]]:
+def per_camera_errors(error: Sequence[float]) -> tuple[list[float], list[float | None]]:
     """Point error norms [px] and angle errors [deg] (None without angles) per camera."""
     per = 3 if len(error) == 6 else 2
     norms = [math.hypot(error[i * per], error[i * per + 1]) for i in range(2)]
@@ -39,16 +40,16 @@ def per_camera_errors(error: list[float]) -> tuple[list[float], list[float | Non
 
 def target_metrics(record: RunRecord, target: TargetRecord) -> dict[str, Any]:
     """Start/final error per camera, % of start, time to converge for one target."""
-    mine = [s for s in record.statuses if s.get("target_id") == target.id and s.get("error")]
+    mine = [s for s in record.statuses if s.target_id == target.id and s.error]
     result: dict[str, Any] = {"id": target.id, "label": target.step.label, "target": target.step.target,
                               "angle_deg": target.step.angle_deg, "click_left": target.left_px,
                               "click_right": target.right_px, "reached": False}
     if not mine:
         return result
-    start_norms, start_angles = per_camera_errors(mine[0]["error"])
-    final_norms, final_angles = per_camera_errors(mine[-1]["error"])
-    reached = [s for s in mine if s.get("state") in REACHED_STATES]
-    t0 = mine[0].get("frame_stamp") or 0.0
+    start_norms, start_angles = per_camera_errors(mine[0].error)
+    final_norms, final_angles = per_camera_errors(mine[-1].error)
+    reached = [s for s in mine if s.state in REACHED_STATES]
+    t0 = mine[0].frame_stamp or 0.0
     result.update(
         reached=bool(reached),
         start_error_px=start_norms,
@@ -56,8 +57,8 @@ def target_metrics(record: RunRecord, target: TargetRecord) -> dict[str, Any]:
         final_error_pct=[100.0 * f / s if s > 0 else 0.0 for f, s in zip(final_norms, start_norms, strict=True)],
         start_angle_error_deg=start_angles,
         final_angle_error_deg=final_angles,
-        time_to_converge_s=(reached[0].get("frame_stamp") or t0) - t0 if reached else None,
-        final_state=mine[-1].get("state"),
+        time_to_converge_s=(reached[0].frame_stamp or t0) - t0 if reached else None,
+        final_state=mine[-1].state,
     )
     return result
 
@@ -87,19 +88,19 @@ def results(record: RunRecord) -> dict[str, Any]:
 
 def plot_error_over_time(record: RunRecord, path: Path) -> None:
     """Image error components per camera against sim time (paper Fig. 4)."""
-    rows = [s for s in record.statuses if s.get("error") and s.get("frame_stamp") is not None]
+    rows = [s for s in record.statuses if s.error and s.frame_stamp is not None]
     fig, axes = plt.subplots(1, 2, figsize=(11, 3.8), sharey=True)
     if rows:
-        t = np.array([s["frame_stamp"] for s in rows]) - rows[0]["frame_stamp"]
+        t = np.array([s.frame_stamp for s in rows]) - rows[0].frame_stamp
         for cam, ax in enumerate(axes):
-            per = [3 if len(s["error"]) == 6 else 2 for s in rows]
-            eu = np.array([s["error"][cam * p] for s, p in zip(rows, per, strict=True)])
-            ev = np.array([s["error"][cam * p + 1] for s, p in zip(rows, per, strict=True)])
+            per = [3 if len(s.error) == 6 else 2 for s in rows]
+            eu = np.array([s.error[cam * p] for s, p in zip(rows, per, strict=True)])
+            ev = np.array([s.error[cam * p + 1] for s, p in zip(rows, per, strict=True)])
             ax.plot(t, eu, label="u error [px]", lw=1.2)
             ax.plot(t, ev, label="v error [px]", lw=1.2)
             ax.plot(t, np.hypot(eu, ev), label="|e| [px]", lw=1.6, color="k")
-            for tid in dict.fromkeys(s["target_id"] for s in rows):
-                first = next(i for i, s in enumerate(rows) if s["target_id"] == tid)
+            for tid in dict.fromkeys(s.target_id for s in rows):
+                first = next(i for i, s in enumerate(rows) if s.target_id == tid)
                 ax.axvline(t[first], color="0.7", lw=0.8, ls="--")
                 ax.text(t[first], ax.get_ylim()[1] if cam else 0, f" {tid}", fontsize=7, color="0.4", va="top")
             ax.set_title(f"{('left', 'right')[cam]} image")
@@ -120,9 +121,9 @@ def draw_snapshot(record: RunRecord, snapshot: Snapshot, target: TargetRecord, p
     `target_px`: it follows the click when the cameras move), else the click."""
     images = (snapshot.left, snapshot.right)
     detections = (detect_gripper(snapshot.left, params=params), detect_gripper(snapshot.right, params=params))
-    seen = [s for s in record.statuses if s.get("target_id") == target.id and s.get("target_px")
-            and s.get("frame_seq") is not None and s["frame_seq"] <= snapshot.seq]
-    left, right = seen[-1]["target_px"] if seen else (target.left_px, target.right_px)
+    seen = [s.target_px for s in record.statuses if s.target_id == target.id and s.target_px is not None
+            and s.frame_seq is not None and s.frame_seq <= snapshot.seq]
+    left, right = seen[-1] if seen else (target.left_px, target.right_px)
     save_png(str(path), draw_stereo(images, detections, (np.array(left), np.array(right))))
 
 

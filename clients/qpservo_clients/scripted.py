@@ -20,7 +20,7 @@ import numpy as np
 import zenoh
 
 from qpservo.camera import PinholeCamera
-from qpservo.messages import decode_camera_info, decode_image
+from qpservo.messages import ServiceStatus, decode_camera_info, decode_image
 from qpservo_clients.client import ServoClient, ServoTimeoutError
 from qpservo_clients.launch import Stack
 from qpservo_clients.scenarios import Scenario, Step
@@ -64,7 +64,7 @@ class RunRecord:
 
     scenario: Scenario
     targets: list[TargetRecord]
-    statuses: list[dict[str, Any]]
+    statuses: list[ServiceStatus]
     truth_start: dict[str, Any]
     truth_end: dict[str, Any]
     rate_hz: float
@@ -163,7 +163,7 @@ def run_scenario(
     sim_args: Sequence[str] = (),
     serve_args: Sequence[str] = (),
     log_dir: Path | None = None,
-    progress: Callable[[dict[str, Any]], None] | None = None,
+    progress: Callable[[ServiceStatus], None] | None = None,
     on_truth: Callable[[dict[str, Any]], None] | None = None,
 ) -> RunRecord:
     """Run `scenario` end to end through real processes and return what happened.
@@ -180,7 +180,7 @@ def run_scenario(
         stack.start("serve", ["serve", "--robot", scenario.robot, *serve_args])
         client = ServoClient(name=name, connect=[stack.endpoint])
         latest = _Latest(client.session, ns, on_truth)
-        statuses: list[dict[str, Any]] = []
+        statuses: list[ServiceStatus] = []
         client.subscribe(statuses.append)
         if progress is not None:
             client.subscribe(progress)
@@ -201,9 +201,9 @@ def _wait(stack: Stack, predicate: Callable[[], bool], timeout_s: float, what: s
 
 
 def _drive(scenario: Scenario, stack: Stack, client: ServoClient, latest: _Latest,
-           statuses: list[dict[str, Any]], rng: np.random.Generator, timeout_s: float, ns: str) -> RunRecord:
+           statuses: list[ServiceStatus], rng: np.random.Generator, timeout_s: float, ns: str) -> RunRecord:
     _wait(stack, lambda: latest.truth is not None and latest.pair() is not None, 60.0, "the sim's first frame")
-    _wait(stack, lambda: client.status is not None and client.status["state"] == "idle", 60.0, "the service")
+    _wait(stack, partial(client.in_state, "idle"), 60.0, "the service")
     query_cameras(client.session, ns, 10.0)  # the service's model is up
     cameras = true_cameras(scenario.scene)  # a person clicks on what the images show
     if scenario.wait_for_phase is not None:
@@ -228,12 +228,11 @@ def _drive(scenario: Scenario, stack: Stack, client: ServoClient, latest: _Lates
             _wait(stack, partial(_done, client, tid, {}), max(deadline - time.monotonic(), 1.0),
                   f"target {tid} to be reached")
             record.end = latest.pair()
-            status = client.status or {}
-            if status.get("state") == "halted":
-                failure = f"target {record.id} halted: {status.get('reason')}"
+            status = client.status
+            if status is not None and status.state == "halted":
+                failure = f"target {record.id} halted: {status.reason}"
                 break
-        _wait(stack, lambda: (client.status or {}).get("state") in ("converged", "halted", "idle"), 10.0,
-              "the last gripper action")
+        _wait(stack, partial(client.in_state, "converged", "halted", "idle"), 10.0, "the last gripper action")
         time.sleep(0.5)  # let a grasped object settle before reading the truth
         if scenario.hold_s > 0.0:
             _wait_sim_time(stack, latest, scenario.hold_s, 60.0 + 10.0 * scenario.hold_s)
@@ -265,8 +264,8 @@ def _wait_for_phase(stack: Stack, latest: _Latest, phase: str, settle_s: float, 
 
 
 def _started(client: ServoClient, target_id: str) -> bool:
-    status = client.status or {}
-    return status.get("target_id") == target_id and status.get("state") != "idle"
+    status = client.status
+    return status is not None and status.target_id == target_id and status.state != "idle"
 
 
 def true_cameras(scene: str) -> tuple[PinholeCamera, PinholeCamera]:
@@ -283,17 +282,19 @@ def true_cameras(scene: str) -> tuple[PinholeCamera, PinholeCamera]:
 def _done(client: ServoClient, target_id: str, halt: dict[str, float]) -> bool:
     """The target was reached (converged or grasping after it), or the run halted on it:
     for good, or for `HALT_GIVE_UP_S` with a self-resuming reason (`halt` keeps its start)."""
-    status = client.status or {}
-    state, current = status.get("state"), status.get("target_id")
+    status = client.status
+    if status is None:
+        return False
+    state, current = status.state, status.target_id
     if current != target_id:
         return current is not None and state == "servoing"  # the queue moved on past it
     if state != "halted":
         halt.clear()
         return state in ("converged", "grasping")
-    if status.get("reason") not in SELF_RESUMING_HALTS:
+    if status.reason not in SELF_RESUMING_HALTS:
         return True
-    stamp = status.get("frame_stamp")
+    stamp = status.frame_stamp
     if stamp is None:
         return False
-    since = halt.setdefault(str(status.get("reason")), stamp)
+    since = halt.setdefault(str(status.reason), stamp)
     return bool(stamp - since >= HALT_GIVE_UP_S)

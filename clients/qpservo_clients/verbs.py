@@ -13,6 +13,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
+from qpservo.messages import ServiceStatus
 from qpservo.transport import add_zenoh_arguments
 from qpservo_clients.client import ServoClient, ServoTimeoutError
 
@@ -72,13 +73,13 @@ def _send_target(client: ServoClient, args: argparse.Namespace) -> int:
         return 0
     try:
         status = client.wait_until(
-            lambda s: s.get("target_id") == target_id and s.get("state") in ("converged", "halted"), args.wait
+            lambda s: s.target_id == target_id and s.state in ("converged", "halted"), args.wait
         )
     except ServoTimeoutError as exc:
         print(f"qpservo target: {exc}", file=sys.stderr)
         return 1
-    print(json.dumps(status))
-    return 0 if status["state"] == "converged" else 1
+    print(json.dumps(status.to_dict()))
+    return 0 if status.state == "converged" else 1
 
 
 def _gripper(client: ServoClient, args: argparse.Namespace) -> int:
@@ -101,17 +102,17 @@ def _status_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--timeout", type=float, default=3.0, help="wait this long for a status (default 3 s)")
 
 
-def format_status(s: dict[str, Any]) -> str:
-    reason = f" ({s['reason']})" if s.get("reason") else ""
-    qp = s.get("qp") or {}
-    return (f"{s.get('state')}{reason} target={s.get('target_id')} queue={s.get('queue')} "
-            f"|e|={s.get('error_norm_px', 0.0):.2f}px (start {s.get('initial_error_norm_px', 0.0):.1f}) "
-            f"frame={s.get('frame_seq')} qp={qp.get('solver')} {qp.get('solve_us', 0.0):.0f}us "
-            f"active={','.join(qp.get('active') or []) or '-'}")
+def format_status(s: ServiceStatus) -> str:
+    reason = f" ({s.reason})" if s.reason else ""
+    return (f"{s.state}{reason} target={s.target_id} queue={s.queue} "
+            f"[{','.join(s.queue_ids)}] "
+            f"|e|={s.error_norm_px:.2f}px (start {s.initial_error_norm_px:.1f}) "
+            f"frame={s.frame_seq} qp={s.qp.solver} {s.qp.solve_us:.0f}us "
+            f"active={','.join(s.qp.active) or '-'}")
 
 
 def _status(client: ServoClient, args: argparse.Namespace) -> int:
-    show = (lambda s: json.dumps(s)) if args.json else format_status
+    show = (lambda s: json.dumps(s.to_dict())) if args.json else format_status
     try:
         status = client.wait_until(lambda s: True, args.timeout)
     except ServoTimeoutError:

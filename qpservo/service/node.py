@@ -32,6 +32,8 @@ from qpservo.joint_filter import rolling_average
 from qpservo.messages import (
     Image,
     JointState,
+    QPStatus,
+    ServiceStatus,
     TargetRequest,
     decode_camera_info,
     decode_gripper,
@@ -43,6 +45,7 @@ from qpservo.messages import (
     encode_error,
     encode_gripper,
     encode_joint_command,
+    encode_target,
 )
 from qpservo.mission import Mission, State
 from qpservo.perception.gripper import GripperDetection, detector_params
@@ -150,6 +153,8 @@ class ServoService:
         }
         self._subscribers = [session.declare_subscriber(k, cb) for k, cb in subscriptions.items()]
         self._config_queryable = session.declare_queryable(f"{ns}/config", self._answer_config)
+        self._queue_reply = b'{"active": null, "queue": []}'
+        self._queue_queryable = session.declare_queryable(f"{ns}/queue", self._answer_queue)
         self._request_camera_info()
 
     # ----------------------------------------------------------------- callbacks
@@ -491,47 +496,66 @@ class ServoService:
     def _publish_error(self, key: str, reason: str) -> None:
         self._error_pub.put(encode_error(time.time(), key, reason))
 
-    def status_message(self) -> dict[str, Any]:
+    def status_message(self) -> ServiceStatus:
         status = self.last_status if self.state is not State.IDLE else None
-        with_angle = self.mission.active is not None and self.mission.active.angle_deg is not None
-        error = [] if status is None else status.error.tolist()
-        if with_angle and len(error) == 6:
-            error = [math.degrees(e) if i % 3 == 2 else e for i, e in enumerate(error)]
-        return {
-            "stamp": time.time(),
-            "state": self.state.value,
-            "reason": self.reason,
-            "target_id": self.mission.target_id,
-            "queue": len(self.mission.queue),
-            "error": error,
-            "error_norm_px": status.error_norm_px if status else 0.0,
-            "target_px": self.target_px if status else None,
-            "initial_error_norm_px": status.initial_error_norm_px if status else 0.0,
-            "frame_seq": self.frame_seq,
-            "frame_stamp": self.frame_stamp,
-            "latency_ms": self.latency_ms,
-            "stages_ms": self.stages_ms,
-            "qp": {
-                "solver": status.solver if status else self.config.controller.solver,
-                "solve_us": status.solve_us if status else 0.0,
-                "active": list(status.active_limits) if status else [],
-            },
-        }
+        target_px = None
+        if status is not None and self.target_px is not None:
+            (u_l, v_l), (u_r, v_r) = self.target_px
+            target_px = ((u_l, v_l), (u_r, v_r))
+        return ServiceStatus(
+            stamp=time.time(),
+            state=self.state.value,
+            reason=self.reason,
+            target_id=self.mission.target_id,
+            queue_ids=tuple(r.id for r in self.mission.queue),
+            error=status_error(status.error) if status is not None else (),
+            error_norm_px=status.error_norm_px if status else 0.0,
+            initial_error_norm_px=status.initial_error_norm_px if status else 0.0,
+            frame_seq=self.frame_seq,
+            frame_stamp=self.frame_stamp,
+            latency_ms=self.latency_ms if math.isfinite(self.latency_ms) else None,
+            stages_ms=dict(self.stages_ms),
+            target_px=target_px,
+            qp=QPStatus(status.solver, status.solve_us, status.active_limits) if status
+            else QPStatus(self.config.controller.solver),
+        )
 
     def _publish_status(self, now: float, force: bool = False) -> None:
-        key = (self.state, self.reason, self.mission.target_id, len(self.mission.queue))
+        queue_ids = tuple(r.id for r in self.mission.queue)
+        key = (self.state, self.reason, self.mission.target_id, queue_ids)
         if not force and now < self._next_status_s and key == self._last_published:
             return
         self._last_published = key
         self._next_status_s = now + 1.0 / self.config.service.status_rate_hz
-        self._status_pub.put(encode(self.status_message()))
+        self._queue_reply = self._queue_message()
+        self._status_pub.put(self.status_message().encode())
+
+    def _queue_message(self) -> bytes:
+        """`{ns}/queue`'s reply: `{"active": TARGET|null, "queue": [TARGET, ...]}`, where
+        `active` is the target the status's `target_id` names (the reached one once there)."""
+        current = self.mission.active or self.mission.reached
+        active = encode_target(current) if current is not None else b"null"
+        return b'{"active": %s, "queue": [%s]}' % (active, b", ".join(map(encode_target, self.mission.queue)))
+
+    def _answer_queue(self, query: zenoh.Query) -> None:
+        """From Zenoh's thread: the reply the worker made at its last status."""
+        query.reply(f"{self.ns}/queue", self._queue_reply, encoding=JSON)
 
     def close(self) -> None:
         """Undeclare every subscriber, queryable and publisher (before the session closes)."""
-        entities: list[Any] = [*self._subscribers, self._config_queryable, *self._command_pubs.values(),
+        entities: list[Any] = [*self._subscribers, self._config_queryable, self._queue_queryable,
+                               *self._command_pubs.values(),
                                self._gripper_pub, self._status_pub, self._error_pub]
         for entity in entities:
             entity.undeclare()
+
+
+def status_error(error: np.ndarray) -> tuple[float, ...]:
+    """The status's stacked image error: 4 entries [px], or 6 `(u, v, theta)` per camera
+    with theta converted from the controller's radians to DEGREES (whatever the target)."""
+    if len(error) == 6:
+        return tuple(math.degrees(e) if i % 3 == 2 else float(e) for i, e in enumerate(error))
+    return tuple(map(float, error))
 
 
 def _stereo_target(request: TargetRequest) -> StereoTarget:

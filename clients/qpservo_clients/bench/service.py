@@ -19,7 +19,7 @@ from typing import Any
 import numpy as np
 import zenoh
 
-from qpservo.messages import encode, encode_joint_state, image_attachment
+from qpservo.messages import ServiceStatus, encode, encode_joint_state, image_attachment
 from qpservo_clients.bench.stats import summarize
 from qpservo_clients.launch import Stack
 
@@ -63,10 +63,10 @@ def bench_image_to_command(frames: int = 300, rate_hz: float = 30.0) -> dict[str
                 sub = session.declare_subscriber(f"{NS}/command/joint_velocity", on_command)
                 publishers = {s: session.declare_publisher(f"{NS}/camera/{s}/image") for s in ("left", "right")}
                 state_pub = session.declare_publisher(f"{NS}/joint_state")
-                def on_status(status: dict[str, Any]) -> None:
-                    if status.get("state") == "servoing" and status.get("latency_ms") is not None:
-                        service_ms.append(status["latency_ms"])
-                        for stage, ms in status.get("stages_ms", {}).items():
+                def on_status(status: ServiceStatus) -> None:
+                    if status.state == "servoing" and status.latency_ms is not None:
+                        service_ms.append(status.latency_ms)
+                        for stage, ms in status.stages_ms.items():
                             stages_ms.setdefault(stage, []).append(ms)
 
                 client.subscribe(on_status)
@@ -82,7 +82,7 @@ def bench_image_to_command(frames: int = 300, rate_hz: float = 30.0) -> dict[str
                         publishers[side].put(image.tobytes(), attachment=image_attachment(seq, world.time_s, image))
                     seq += 1
 
-                while (client.status or {}).get("state") != "idle":  # service up and camera info known
+                while not client.in_state("idle"):  # service up and camera info known
                     publish_frame()
                     time.sleep(0.05)
                 truth = world.truth()
@@ -103,7 +103,7 @@ def bench_image_to_command(frames: int = 300, rate_hz: float = 30.0) -> dict[str
                     if command:
                         world.apply_velocity(command["name"], command["velocity"])
                     world.step_frame(period_s)
-                    if (client.status or {}).get("state") in ("converged", "halted"):
+                    if client.in_state("converged", "halted"):
                         goal = 1 - goal
                         client.send_target(*(tuple(p) for p in goals[goal]))  # type: ignore[arg-type]
                     time.sleep(max(0.0, period_s - (time.perf_counter() - t0)))

@@ -42,16 +42,15 @@ class Actions:
         return {"ok": True, "action": action, "server_ms": round((time.monotonic() - started) * 1e3, 3), **answer}
 
     def target(self, message: dict[str, Any]) -> dict[str, Any]:
-        cameras = self.feed.cameras()
-        missing = [s for s in SIDES if s not in cameras]
-        if missing:
+        sizes = self.feed.image_sizes()
+        if sizes is None:
+            missing = [s for s in SIDES if s not in self.feed.cameras()]
             raise InvalidInputError(
                 f"no camera info from the {' and '.join(missing)} camera yet: cannot check the clicks")
         for side in SIDES:
             if message.get(side) is None:
                 raise InvalidInputError(f"click the target in the {side} view too")
         message.setdefault("id", uuid.uuid4().hex[:12])
-        sizes = [(cameras[s].width, cameras[s].height) for s in SIDES]
         request = decode_target(json.dumps(message, allow_nan=True).encode(), sizes, default_id=message["id"])
         target_id = self.client.send_target(
             request.left_px, request.right_px, request.angle_deg, request.mode, request.on_arrival,
@@ -77,17 +76,18 @@ class Actions:
     def clear_queue(self, message: dict[str, Any]) -> dict[str, Any]:
         """Drop the queue, keep the active target: re-send it as `replace` (the contract has no
         clear verb; `replace` drops the queue)."""
-        status = self.feed.status() or {}
-        if not status.get("queue"):
+        status = self.feed.status()
+        if status is None or not status.queue:
             return {"cleared": 0}
-        if status.get("state") not in CLEARABLE_STATES:
+        if status.state not in CLEARABLE_STATES:
             raise InvalidInputError(
-                f"the queue can be cleared while servoing or halted, not while {status.get('state')}: try again"
+                f"the queue can be cleared while servoing or halted, not while {status.state}: try again"
             )
-        active = self.feed.targets.find(status.get("target_id"))
+        active = self.feed.queue.find(status.target_id)
         if active is None:
-            raise InvalidInputError("the active target was sent before this page started: send a new target instead")
+            raise InvalidInputError(f"the service did not list the details of its active target {status.target_id} "
+                                    f"on {self.feed.ns}/queue (an older service?): send a new target instead")
         self.client.send_target(active.left_px, active.right_px, active.angle_deg, "replace", active.on_arrival,
                                 active.tolerance_px, active.id)
-        return {"cleared": int(status["queue"]), "id": active.id}
+        return {"cleared": status.queue, "id": active.id}
 

@@ -1,9 +1,10 @@
 """`Feed`: the UI server's Zenoh side. Subscribes to one robot's public keys and fills a `Hub`.
 
 Keys (INTERFACE.md): `{ns}/camera/{side}/image` (kept raw, latest only, for the
-`FrameEncoder`), `{ns}/camera/{side}/info` (also queried until both arrive), `{ns}/status`,
-`{ns}/errors`, and `{ns}/target` (overheard, for the queue listing). Callbacks only decode
-small JSON and swap references: the heavy work is on the encoder's thread.
+`FrameEncoder`), `{ns}/camera/{side}/info` (also queried until both arrive), `{ns}/status`
+(a `ServiceStatus`, forwarded to the page as its wire dictionary; its target ids drive the
+queue listing, `ServiceQueue`) and `{ns}/errors`. Callbacks only decode small JSON and swap
+references: the heavy work is on the encoder's and the queue's threads.
 """
 
 from __future__ import annotations
@@ -18,10 +19,10 @@ import zenoh
 
 from qpservo.camera import PinholeCamera
 from qpservo.errors import InvalidCameraError, InvalidInputError
-from qpservo.messages import decode_camera_info, decode_target
+from qpservo.messages import ServiceStatus, decode_camera_info
 from qpservo_clients.ui.epipolar import fundamental_matrix
 from qpservo_clients.ui.hub import Hub
-from qpservo_clients.ui.targets import TargetBook
+from qpservo_clients.ui.targets import ImageSizes, ServiceQueue
 
 SIDES = ("left", "right")
 INFO_QUERY_PERIOD_S = 1.0
@@ -32,19 +33,18 @@ class Feed:
 
     def __init__(self, session: zenoh.Session, ns: str, hub: Hub) -> None:
         self.session, self.ns, self.hub = session, ns, hub
-        self.targets = TargetBook()
+        self.queue = ServiceQueue(session, ns, hub, self.image_sizes)
         self._lock = threading.Lock()
         self._raw: dict[str, tuple[zenoh.ZBytes, bytes, float]] = {}
         self._raw_event = threading.Event()
         self._cameras: dict[str, PinholeCamera] = {}
-        self._status: dict[str, Any] | None = None
+        self._status: ServiceStatus | None = None
         self._stop = threading.Event()
         subscriptions = {
             **{f"{ns}/camera/{s}/image": self._on_image(s) for s in SIDES},
             **{f"{ns}/camera/{s}/info": self._on_info(s) for s in SIDES},
             f"{ns}/status": self._on_status,
             f"{ns}/errors": self._on_error,
-            f"{ns}/target": self._on_target,
         }
         self._subscribers = [session.declare_subscriber(k, cb) for k, cb in subscriptions.items()]
         self._info_thread = threading.Thread(target=self._query_infos, name="ui-info", daemon=True)
@@ -110,20 +110,27 @@ class Feed:
         with self._lock:
             return dict(self._cameras)
 
-    # ------------------------------------------------------------------ status, errors, targets
+    def image_sizes(self) -> ImageSizes | None:
+        """(width, height) of the left and right images, once both camera infos are known."""
+        cameras = self.cameras()
+        if not all(s in cameras for s in SIDES):
+            return None
+        return [(cameras[s].width, cameras[s].height) for s in SIDES]
+
+    # ------------------------------------------------------------------ status, errors
     def _on_status(self, sample: zenoh.Sample) -> None:
         try:
-            status = json.loads(sample.payload.to_bytes())
-        except ValueError:
-            return
-        if not isinstance(status, dict):
+            status = ServiceStatus.decode(sample.payload.to_bytes())
+        except InvalidInputError as exc:
+            self.hub.log("rejected", {"stamp": time.time(), "key": f"{self.ns}/status",
+                                   "reason": f"status ignored: {exc}", "source": "ui"})
             return
         with self._lock:
             self._status = status
-        self.hub.put("status", {**status, "received_s": time.time()})
-        self._publish_targets()
+        self.hub.put("status", {**status.to_dict(), "received_s": time.time()})
+        self.queue.on_status(status)
 
-    def status(self) -> dict[str, Any] | None:
+    def status(self) -> ServiceStatus | None:
         with self._lock:
             return self._status
 
@@ -135,25 +142,9 @@ class Feed:
         if isinstance(error, dict):
             self.hub.log("rejected", {**error, "source": "service"})
 
-    def _on_target(self, sample: zenoh.Sample) -> None:
-        cameras = self.cameras()
-        if len(cameras) < len(SIDES):
-            return
-        sizes = [(cameras[s].width, cameras[s].height) for s in SIDES]
-        try:
-            request = decode_target(sample.payload.to_bytes(), sizes, default_id="?")
-        except InvalidInputError:
-            return  # the service rejects it too, and says so on {ns}/errors
-        self.targets.heard(request)
-        self._publish_targets()
-
-    def _publish_targets(self) -> None:
-        listing = self.targets.listing(self.status())
-        if listing != self.hub.get("targets"):
-            self.hub.put("targets", listing)
-
     def close(self) -> None:
         self._stop.set()
+        self.queue.close()
         for subscriber in self._subscribers:
             subscriber.undeclare()
         self._subscribers = []

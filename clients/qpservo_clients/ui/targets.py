@@ -1,21 +1,27 @@
-"""`TargetBook`: which targets the service is on and has queued, from the public keys only.
+"""`ServiceQueue`: the targets the service is on and has queued, as the service says.
 
-The service reports only `target_id` and the queue length on `{ns}/status`; the targets
-themselves are the `{ns}/target` messages, which any client may send and this page
-overhears. The book mirrors the service's rule (INTERFACE.md section 3): `replace` drops
-the queue, `queue` appends; the queue listed is the last `status.queue` targets heard after
-the active one. A target sent before the page started is counted but cannot be listed.
+The status names them: `target_id`, then `queue_ids` in the order they will run. Their
+details (pixels, angle, on_arrival) come from the service's `{ns}/queue` queryable, asked
+whenever those ids change; its reply is `{"active": TARGET|null, "queue": [TARGET, ...]}`,
+each TARGET as `qpservo.messages.encode_target` writes it. A service that does not answer
+(an older one, without the queryable) leaves the details out: the page lists the ids.
 """
 
 from __future__ import annotations
 
 import threading
-from collections import deque
+import time
+from collections.abc import Callable
 from typing import Any
 
-from qpservo.messages import TargetRequest
+import zenoh
 
-MAX_TARGETS_KEPT = 500
+from qpservo.errors import InvalidInputError
+from qpservo.messages import MAX_IMAGE_SIDE_PX, ServiceStatus, TargetRequest, decode_json, decode_target, encode
+from qpservo_clients.ui.hub import Hub
+
+QUEUE_QUERY_TIMEOUT_S = 1.0
+ImageSizes = list[tuple[int, int]]
 
 
 def describe(request: TargetRequest) -> dict[str, Any]:
@@ -31,40 +37,96 @@ def describe(request: TargetRequest) -> dict[str, Any]:
     }
 
 
-class TargetBook:
-    """Targets heard since the last `replace`, matched against the service's status."""
+def decode_queue_reply(payload: bytes, image_sizes: ImageSizes) -> dict[str, TargetRequest]:
+    """The targets of a `{ns}/queue` reply by id, each checked as the service checks a target
+    (`decode_target` against the (width, height) of the left and right images)."""
+    message = decode_json(payload)
+    active, queue = message.get("active"), message.get("queue")
+    if not (active is None or isinstance(active, dict)) or not isinstance(queue, list):
+        raise InvalidInputError('a queue reply must be {"active": TARGET|null, "queue": [TARGET, ...]}, '
+                                f"got {message!r:.80}")
+    targets = [t for t in (active, *queue) if t is not None]
+    if not all(isinstance(t, dict) and isinstance(t.get("id"), str) for t in targets):
+        raise InvalidInputError("every target of a queue reply must be an object with an id")
+    requests = [decode_target(encode(t), image_sizes, default_id=t["id"]) for t in targets]
+    return {r.id: r for r in requests}
 
-    def __init__(self) -> None:
+
+def page_listing(status: ServiceStatus | None, known: dict[str, TargetRequest]) -> dict[str, Any]:
+    """`{"active": target|None, "queue": [target, ...]}`: every target `status` names, in its
+    order, described from `known` when it is there, else as `{"id": ...}` alone."""
+    def view(target_id: str) -> dict[str, Any]:
+        return describe(known[target_id]) if target_id in known else {"id": target_id}
+
+    if status is None:
+        return {"active": None, "queue": []}
+    return {"active": view(status.target_id) if status.target_id is not None else None,
+            "queue": [view(i) for i in status.queue_ids]}
+
+
+class ServiceQueue:
+    """Keeps `hub["targets"]` (the page's listing) in step with the service's statuses.
+
+    `on_status` runs on Zenoh's thread and only notes the status; a thread of its own asks
+    `{ns}/queue` (up to `QUEUE_QUERY_TIMEOUT_S`) when `target_id` or `queue_ids` changed.
+    """
+
+    def __init__(self, session: zenoh.Session, ns: str, hub: Hub,
+                 image_sizes: Callable[[], ImageSizes | None]) -> None:
+        self.session, self.ns, self.hub, self._image_sizes = session, ns, hub, image_sizes
         self._lock = threading.Lock()
-        self._since_replace: deque[TargetRequest] = deque(maxlen=MAX_TARGETS_KEPT)
-        self._by_id: dict[str, TargetRequest] = {}
+        self._status: ServiceStatus | None = None
+        self._asked: tuple[str | None, tuple[str, ...]] | None = None
+        self._known: dict[str, TargetRequest] = {}
+        self._wake = threading.Event()
+        self._closing = False
+        self._thread = threading.Thread(target=self._run, name="ui-queue", daemon=True)
+        self._thread.start()
 
-    def heard(self, request: TargetRequest) -> None:
-        """A valid `{ns}/target` message went by."""
+    def on_status(self, status: ServiceStatus) -> None:
         with self._lock:
-            if request.mode == "replace":
-                self._since_replace.clear()
-            self._since_replace.append(request)
-            self._by_id[request.id] = request
-            while len(self._by_id) > MAX_TARGETS_KEPT:
-                del self._by_id[next(iter(self._by_id))]
+            self._status = status
+            changed = (status.target_id, status.queue_ids) != self._asked
+        if changed:
+            self._wake.set()
 
     def find(self, target_id: str | None) -> TargetRequest | None:
+        """The details of a target the service listed in its last `{ns}/queue` reply."""
         with self._lock:
-            return self._by_id.get(target_id) if target_id is not None else None
+            return self._known.get(target_id) if target_id is not None else None
 
-    def listing(self, status: dict[str, Any] | None) -> dict[str, Any]:
-        """`{"active": target|None, "queue": [target...], "unlisted": n}` for a status."""
-        active_id = status.get("target_id") if status else None
-        queued = int(status.get("queue") or 0) if status else 0
+    def _run(self) -> None:
+        while True:
+            self._wake.wait()
+            self._wake.clear()
+            with self._lock:
+                if self._closing:
+                    return
+                status = self._status
+                assert status is not None
+                self._asked = (status.target_id, status.queue_ids)
+            known = self._ask()
+            with self._lock:
+                self._known = known
+            listing = page_listing(status, known)
+            if listing != self.hub.get("targets"):
+                self.hub.put("targets", listing)
+
+    def _ask(self) -> dict[str, TargetRequest]:
+        """The service's answer on `{ns}/queue`, or nothing when it gives none."""
+        sizes = self._image_sizes() or [(MAX_IMAGE_SIDE_PX, MAX_IMAGE_SIDE_PX)] * 2
+        key = f"{self.ns}/queue"
+        try:
+            for reply in self.session.get(key, timeout=QUEUE_QUERY_TIMEOUT_S):
+                if reply.ok is not None:
+                    return decode_queue_reply(reply.ok.payload.to_bytes(), sizes)
+        except InvalidInputError as exc:
+            self.hub.log("rejected", {"stamp": time.time(), "key": key, "reason": str(exc), "source": "ui"})
+        except zenoh.ZError:  # the session is closing
+            pass
+        return {}
+
+    def close(self) -> None:
         with self._lock:
-            heard = list(self._since_replace)
-            active = self._by_id.get(active_id) if isinstance(active_id, str) else None
-        ids = [r.id for r in heard]
-        after = heard[ids.index(active_id) + 1:] if active_id in ids else heard
-        queue = after[-queued:] if queued > 0 else []
-        return {
-            "active": describe(active) if active is not None else None,
-            "queue": [describe(r) for r in queue],
-            "unlisted": max(queued - len(queue), 0),
-        }
+            self._closing = True
+        self._wake.set()

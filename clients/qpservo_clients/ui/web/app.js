@@ -23,7 +23,7 @@ window.qpui = ui;
 const st = {
   cameras: null,         // {left: {width, height, K}, right: ..., F, F_reason}
   status: null,
-  targets: { active: null, queue: [], unlisted: 0 },
+  targets: { active: null, queue: [] },  // the service's (status ids, {ns}/queue details; ids only without them)
   clicks: { left: null, right: null },
   clicksSent: false,     // the clicks went out as a target (drawn dimmer)
   angleDeg: null,        // parsed from the box, null when empty
@@ -159,10 +159,10 @@ function drawView(side) {
   const cams = status ? perCamera(status.error) : null;
   const k = side === "left" ? 0 : 1;
   ui.overlay[side] = null;
-  if (target) {
-    // where the service has the target this frame (it follows the click when the cameras move)
-    const tracked = Array.isArray(status.target_px) ? status.target_px[k] : null;
-    const t = Array.isArray(tracked) && tracked.length === 2 ? tracked : target[side];
+  // where the service has the target this frame (it follows the click when the cameras move)
+  const tracked = target && Array.isArray(status.target_px) ? status.target_px[k] : null;
+  const t = Array.isArray(tracked) && tracked.length === 2 ? tracked : (target && hasPixels(target) ? target[side] : null);
+  if (t) {
     if (target.angle_deg !== null && target.angle_deg !== undefined) angleLine(g, t, target.angle_deg, 34 * s, "rgba(63, 227, 107, 0.7)", 2 * s, true);
     cross(g, t, 9 * s, "#3fe36b", 3 * s);
     if (cams) {
@@ -182,6 +182,7 @@ function drawView(side) {
 
   // Queued targets: numbered grey rings, in the order they will run.
   st.targets.queue.forEach((q, i) => {
+    if (!hasPixels(q)) return;
     const p = q[side];
     g.lineWidth = 1.5 * s; g.strokeStyle = "rgba(220, 226, 235, 0.85)";
     g.beginPath(); g.arc(p[0], p[1], 7 * s, 0, 2 * Math.PI); g.stroke();
@@ -375,7 +376,10 @@ function niceTicks(lo, hi, n) {
 }
 
 // ------------------------------------------------------------------ queue
+function hasPixels(t) { return Array.isArray(t.left) && Array.isArray(t.right); }
+
 function describeTarget(t) {
+  if (!hasPixels(t)) return t.id;  // a service that does not answer {ns}/queue: the id only
   const a = t.angle_deg !== null && t.angle_deg !== undefined ? `, ${fmt(t.angle_deg)}°` : "";
   const arr = t.on_arrival ? `, then ${t.on_arrival === "close" ? "grasp" : "release"}` : "";
   return `${t.id}: L (${fmt(t.left[0])}, ${fmt(t.left[1])}) R (${fmt(t.right[0])}, ${fmt(t.right[1])})${a}${arr}`;
@@ -388,8 +392,7 @@ function renderQueue() {
   $("active").textContent = active ? `active — ${describeTarget(active)}` : (status && status.target_id ? `active — ${status.target_id}` : "no active target");
   const list = $("queue-list");
   list.replaceChildren(...tg.queue.map((t) => { const li = document.createElement("li"); li.textContent = describeTarget(t); return li; }));
-  if (tg.unlisted) { const li = document.createElement("li"); li.textContent = `${tg.unlisted} more sent before this page opened`; list.append(li); }
-  if (!tg.queue.length && !tg.unlisted) { const li = document.createElement("li"); li.textContent = "empty"; li.style.listStyle = "none"; list.append(li); }
+  if (!tg.queue.length) { const li = document.createElement("li"); li.textContent = "empty"; li.style.listStyle = "none"; list.append(li); }
 }
 
 // ------------------------------------------------------------------ clicking
