@@ -240,6 +240,7 @@ def test_two_clicks_and_go_make_the_arm_converge_on_the_page(page: Any, truth: T
     t = truth.get()
     distance_m = float(np.linalg.norm(np.subtract(t["tcp_world"], t["objects"]["ball"]["marker_world"])))
     page_figures = page.evaluate("({clicks: window.qpui.clickLatencyMs, acks: window.qpui.acks})")
+    go = next(a for a in page_figures["acks"] if a["action"] == "replace")  # a press can be answered first
     fps = {s: (frames_after[s] - frames_before[s]) / moving_s for s in ("left", "right")}
     figures = {
         "converged_s": converged_s, "measured_while_moving_s": moving_s, "tcp_to_marker_m": distance_m,
@@ -247,9 +248,9 @@ def test_two_clicks_and_go_make_the_arm_converge_on_the_page(page: Any, truth: T
         "longest_frame_gap_ms_while_moving": max_gap_ms,
         "click_to_drawn_ms_in_page": page_figures["clicks"],
         "click_to_drawn_ms_while_moving_from_test": drawn_ms,
-        "go_to_server_ack_ms": page_figures["acks"][0]["serverMs"],
-        "go_to_service_ack_ms": page_figures["acks"][0]["serviceMs"],
-        "button_to_answer_ms_while_moving_in_page": [a["serverMs"] for a in page_figures["acks"][1:]],
+        "go_to_server_ack_ms": go["serverMs"],
+        "go_to_service_ack_ms": go["serviceMs"],
+        "button_to_answer_ms_while_moving_in_page": [a["serverMs"] for a in page_figures["acks"] if a is not go],
         "button_to_answer_ms_while_moving_from_test": answer_ms,
         "screenshot": str(shot),
     }
@@ -360,10 +361,12 @@ def test_error_vectors_are_drawn_while_moving(page: Any, truth: Truth) -> None:
     click_view(page, "left", [marker["left"][0], marker["left"][1] - 60])
     click_view(page, "right", [marker["right"][0], marker["right"][1] - 60])
     press(page, "#go")
-    page.wait_for_function("document.getElementById('state').textContent === 'servoing' && "
-                           "['left', 'right'].every((s) => window.qpui.overlay[s] && window.qpui.overlay[s].arrow)",
-                           timeout=5000, polling="raf")
-    overlay = page.evaluate("window.qpui.overlay")
+    # the overlay as drawn in the frame where both arrows show (read in that frame: a second
+    # round trip from the test can land after the arm got within the arrow's 14 px)
+    overlay = page.wait_for_function(
+        "document.getElementById('state').textContent === 'servoing' && "
+        "['left', 'right'].every((s) => window.qpui.overlay[s] && window.qpui.overlay[s].arrow) && "
+        "JSON.parse(JSON.stringify(window.qpui.overlay))", timeout=5000, polling="raf").json_value()
     save(page, "ui-moving.png")
     # the gripper drawn (target + status error) is where the gripper really is, with the error vector
     for side in ("left", "right"):

@@ -252,8 +252,10 @@ def test_the_queue_listing_is_the_services_asked_when_its_ids_change(ui: UIApp, 
     # a arrived: b is active, c waits (asked again)
     robot.queue_reply = queue_reply(b, c)
     robot.publish_status("b", ("c",))
-    listing = listing_when(ui, lambda t: (t.get("active") or {}).get("id") == "b")
-    assert [q["id"] for q in listing["queue"]] == ["c"] and listing["active"]["angle_deg"] == 45.0
+    wait_for(lambda: ui.hub.get("status")["target_id"] == "b", "the new status on the page")
+    listing = ui.hub.get("targets")  # already listed when the page gets the status naming it
+    assert listing["active"]["id"] == "b" and listing["active"]["angle_deg"] == 45.0
+    assert [q["id"] for q in listing["queue"]] == ["c"]
     assert robot.queue_asked == asked + 1
 
 

@@ -26,6 +26,10 @@ def test_a_slow_reader_gets_only_the_newest_frame_but_every_event() -> None:
     assert changes == [("frame:left", {"seq": 99}), ("status", {"state": "servoing"}),
                        ("rejected", {"reason": "a"}), ("rejected", {"reason": "b"})]
     assert hub.changes_since(version, timeout_s=0.0) == (version, [])
+    # items come in the order of their last change (a listing put before its status comes first)
+    hub.put("targets", {"queue": []})
+    hub.put("status", {"state": "idle"})
+    assert [name for name, _ in hub.changes_since(version, timeout_s=0.0)[1]] == ["targets", "status"]
 
 
 def test_a_waiting_reader_wakes_on_a_change() -> None:

@@ -2,8 +2,8 @@
 
 Keys (INTERFACE.md): `{ns}/camera/{side}/image` (kept raw, latest only, for the
 `FrameEncoder`), `{ns}/camera/{side}/info` (also queried until both arrive), `{ns}/status`
-(a `ServiceStatus`, forwarded to the page as its wire dictionary; its target ids drive the
-queue listing, `ServiceQueue`) and `{ns}/errors`. Callbacks only decode small JSON and swap
+(a `ServiceStatus`, forwarded to the page as its wire dictionary together with the listing
+of the targets it names, by `ServiceQueue`) and `{ns}/errors`. Callbacks only decode small JSON and swap
 references: the heavy work is on the encoder's and the queue's threads.
 """
 
@@ -127,8 +127,7 @@ class Feed:
             return
         with self._lock:
             self._status = status
-        self.hub.put("status", {**status.to_dict(), "received_s": time.time()})
-        self.queue.on_status(status)
+        self.queue.on_status(status)  # to the page, with the listing of its targets
 
     def status(self) -> ServiceStatus | None:
         with self._lock:

@@ -57,10 +57,12 @@ class Hub:
     def changes_since(self, seen: int, timeout_s: float) -> tuple[int, list[tuple[str, Any]]]:
         """Wait up to `timeout_s` for a version above `seen`; returns (version, [(name, value)]).
 
-        Items come first (each once, newest value), then events in order.
+        Items come first (each once, newest value, in the order of their last change: a
+        reader sees what was put together in the order it was put), then events in order.
         """
         with self._cond:
             self._cond.wait_for(lambda: self._version > seen, timeout=timeout_s)
-            items = [(name, value) for name, (v, value) in self._items.items() if v > seen]
+            changed = sorted((v, name, value) for name, (v, value) in self._items.items() if v > seen)
+            items = [(name, value) for _, name, value in changed]
             events = [(kind, value) for v, kind, value in self._events if v > seen]
             return self._version, items + events

@@ -22,6 +22,8 @@ from qpservo_clients.ui.hub import Hub
 
 QUEUE_QUERY_TIMEOUT_S = 1.0
 ImageSizes = list[tuple[int, int]]
+Ids = tuple[str | None, tuple[str, ...]]
+"""What a status names: `target_id`, then `queue_ids` in order."""
 
 
 def describe(request: TargetRequest) -> dict[str, Any]:
@@ -64,11 +66,18 @@ def page_listing(status: ServiceStatus | None, known: dict[str, TargetRequest]) 
             "queue": [view(i) for i in status.queue_ids]}
 
 
-class ServiceQueue:
-    """Keeps `hub["targets"]` (the page's listing) in step with the service's statuses.
+def _ids(status: ServiceStatus) -> Ids:
+    return status.target_id, status.queue_ids
 
-    `on_status` runs on Zenoh's thread and only notes the status; a thread of its own asks
-    `{ns}/queue` (up to `QUEUE_QUERY_TIMEOUT_S`) when `target_id` or `queue_ids` changed.
+
+class ServiceQueue:
+    """Puts each status into `hub` (`status`) with the listing of the targets it names (`targets`).
+
+    A status naming the targets already listed goes to the page at once. When its ids
+    change, a thread of its own asks `{ns}/queue` (up to `QUEUE_QUERY_TIMEOUT_S`), puts the
+    new listing, then the status: the page never shows a status whose targets it cannot list
+    yet. A service that left the question unanswered is not waited for again: its statuses go
+    straight through with their ids listed alone (and it is asked again at the next change).
     """
 
     def __init__(self, session: zenoh.Session, ns: str, hub: Hub,
@@ -76,19 +85,24 @@ class ServiceQueue:
         self.session, self.ns, self.hub, self._image_sizes = session, ns, hub, image_sizes
         self._lock = threading.Lock()
         self._status: ServiceStatus | None = None
-        self._asked: tuple[str | None, tuple[str, ...]] | None = None
+        self._listed: Ids | None = None
         self._known: dict[str, TargetRequest] = {}
+        self._answers = True
         self._wake = threading.Event()
         self._closing = False
         self._thread = threading.Thread(target=self._run, name="ui-queue", daemon=True)
         self._thread.start()
 
     def on_status(self, status: ServiceStatus) -> None:
+        """A new status (from Zenoh's thread: never waits)."""
         with self._lock:
             self._status = status
-            changed = (status.target_id, status.queue_ids) != self._asked
-        if changed:
-            self._wake.set()
+            if _ids(status) != self._listed:
+                self._wake.set()
+                if self._answers:
+                    return  # held until the thread has listed its targets
+                self._put_listing(status)
+            self._put_status(status)
 
     def find(self, target_id: str | None) -> TargetRequest | None:
         """The details of a target the service listed in its last `{ns}/queue` reply."""
@@ -102,18 +116,28 @@ class ServiceQueue:
             with self._lock:
                 if self._closing:
                     return
-                status = self._status
-                assert status is not None
-                self._asked = (status.target_id, status.queue_ids)
+                asked = self._status
+                assert asked is not None
             known = self._ask()
             with self._lock:
-                self._known = known
-            listing = page_listing(status, known)
-            if listing != self.hub.get("targets"):
-                self.hub.put("targets", listing)
+                self._answers, self._known = known is not None, known or {}
+                latest = self._status
+                assert latest is not None
+                if _ids(latest) == _ids(asked):  # else its ids changed again: ask again (woken)
+                    self._put_listing(latest)
+                    self._put_status(latest)
 
-    def _ask(self) -> dict[str, TargetRequest]:
-        """The service's answer on `{ns}/queue`, or nothing when it gives none."""
+    def _put_listing(self, status: ServiceStatus) -> None:
+        self._listed = _ids(status)
+        listing = page_listing(status, self._known)
+        if listing != self.hub.get("targets"):
+            self.hub.put("targets", listing)
+
+    def _put_status(self, status: ServiceStatus) -> None:
+        self.hub.put("status", {**status.to_dict(), "received_s": time.time()})
+
+    def _ask(self) -> dict[str, TargetRequest] | None:
+        """The targets of the service's answer on `{ns}/queue`; None without a valid answer."""
         sizes = self._image_sizes() or [(MAX_IMAGE_SIDE_PX, MAX_IMAGE_SIDE_PX)] * 2
         key = f"{self.ns}/queue"
         try:
@@ -124,7 +148,7 @@ class ServiceQueue:
             self.hub.log("rejected", {"stamp": time.time(), "key": key, "reason": str(exc), "source": "ui"})
         except zenoh.ZError:  # the session is closing
             pass
-        return {}
+        return None
 
     def close(self) -> None:
         with self._lock:

@@ -489,12 +489,18 @@ function validTarget() {
   };
 }
 
+let targetsSent = Promise.resolve();  // targets go out one after another, in the order pressed
+
 async function sendTarget(mode) {
   const t0 = performance.now();
   const body = validTarget();
   if (!body) return;
   body.mode = mode;
-  const answer = await post("target", body);
+  // the UI server answers requests on parallel threads: two quick "Add to queue" presses
+  // must still reach the service in order, so each target waits for the previous answer
+  const sending = targetsSent.then(() => post("target", body));
+  targetsSent = sending;
+  const answer = await sending;
   if (!answer) return;
   const ack = { id: answer.id, action: mode, serverMs: performance.now() - t0, serviceMs: null };
   ui.acks.push(ack);
