@@ -2,9 +2,10 @@
 
 Keys (INTERFACE.md): `{ns}/camera/{side}/image` (kept raw, latest only, for the
 `FrameEncoder`), `{ns}/camera/{side}/info` (also queried until both arrive), `{ns}/status`
-(a `ServiceStatus`, forwarded to the page as its wire dictionary together with the listing
-of the targets it names, by `ServiceQueue`) and `{ns}/errors`. Callbacks only decode small JSON and swap
-references: the heavy work is on the encoder's and the queue's threads.
+(a `ServiceStatus`, handed to `ServiceQueue`, which forwards it to the page as its wire
+dictionary with the listing of the targets it names) and `{ns}/errors`. Callbacks only
+decode small JSON and swap references: the heavy work is on the encoder's and the queue's
+threads.
 """
 
 from __future__ import annotations
