@@ -174,6 +174,11 @@ def decode_trigger(payload: bytes) -> None:
     decode_json(payload)
 
 
+def encode_trigger(stamp: float) -> bytes:
+    """`{ns}/stop`, `{ns}/resume` as a client sends them."""
+    return encode({"stamp": stamp})
+
+
 # ------------------------------------------------------------------ sim -> service
 @dataclass(frozen=True)
 class JointState:

@@ -24,7 +24,15 @@ from typing import Any
 import zenoh
 
 from qpservo.errors import InvalidInputError, QPServoError
-from qpservo.messages import TARGET_MODES, ServiceStatus, TargetRequest, encode, encode_target
+from qpservo.messages import (
+    GRIPPER_ACTIONS,
+    TARGET_MODES,
+    ServiceStatus,
+    TargetRequest,
+    encode_gripper,
+    encode_target,
+    encode_trigger,
+)
 from qpservo.transport import make_config, namespace
 
 JSON = zenoh.Encoding.APPLICATION_JSON
@@ -83,13 +91,16 @@ class ServoClient:
         return request.id
 
     def gripper(self, action: str) -> None:
-        self.session.put(f"{self.ns}/gripper", encode({"action": action}), encoding=JSON)
+        """Open or close the gripper now (`{ns}/gripper`)."""
+        if action not in GRIPPER_ACTIONS:
+            raise InvalidInputError(f"gripper action must be one of {GRIPPER_ACTIONS}, got {action!r}")
+        self.session.put(f"{self.ns}/gripper", encode_gripper(time.time(), action), encoding=JSON)
 
     def stop(self) -> None:
-        self.session.put(f"{self.ns}/stop", b"{}", encoding=JSON)
+        self.session.put(f"{self.ns}/stop", encode_trigger(time.time()), encoding=JSON)
 
     def resume(self) -> None:
-        self.session.put(f"{self.ns}/resume", b"{}", encoding=JSON)
+        self.session.put(f"{self.ns}/resume", encode_trigger(time.time()), encoding=JSON)
 
     def config(self, timeout_s: float = 2.0) -> dict[str, Any]:
         """The service's active configuration (the `{ns}/config` queryable)."""
