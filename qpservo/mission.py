@@ -25,6 +25,14 @@ class State(Enum):
     FAULT = "fault"
 
 
+@dataclass(frozen=True)
+class ServiceState:
+    """The one state the service is in, and why (the reason of a halt or a fault)."""
+
+    state: State
+    reason: str | None = None
+
+
 @dataclass
 class Grasp:
     """A gripper action in progress after arrival: done when the fingers have been still
@@ -45,17 +53,19 @@ class Mission:
     stopped: bool = False
     reached: TargetRequest | None = None
 
+    def takes_over(self, target: TargetRequest) -> bool:
+        """Whether `submit(target)` would make it the active target (replace, or queue while idle)."""
+        return target.mode == "replace" or (self.active is None and self.grasp is None)
+
     def submit(self, target: TargetRequest) -> bool:
-        """Add a target; True when the active target changed (replace, or queue while idle)."""
+        """Add a target; True when the active target changed (`takes_over`)."""
+        if not self.takes_over(target):
+            self.queue.append(target)
+            return False
         if target.mode == "replace":
             self.queue.clear()
-            self.active, self.grasp, self.reached = target, None, None
-            return True
-        if self.active is None and self.grasp is None:
-            self.active, self.reached = target, None
-            return True
-        self.queue.append(target)
-        return False
+        self.active, self.grasp, self.reached = target, None, None
+        return True
 
     def arrive(self, now_s: float) -> str | None:
         """The active target was reached: start its `on_arrival` action (returned) or move on."""

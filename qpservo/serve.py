@@ -10,7 +10,7 @@ from pathlib import Path
 
 from qpservo.config import load_config
 from qpservo.robot import RobotSpec
-from qpservo.service.node import ServoService
+from qpservo.service.node import ServoNode
 from qpservo.transport import add_zenoh_arguments, open_session
 
 HELP = "run the stereo visual-servoing service (images + joint states in, joint commands out)"
@@ -32,7 +32,7 @@ def run(args: argparse.Namespace) -> int:
     for signum in (signal.SIGINT, signal.SIGTERM):
         signal.signal(signum, lambda *_: stop.set())
     session = open_session(args)
-    service = ServoService(session, spec, config, args.name or args.robot)
+    service = ServoNode(session, spec, config, args.name or args.robot)
     print(f"qpservo serve: {spec.name} on {service.ns}/", file=sys.stderr, flush=True)
     try:
         service.run(stop)  # brakes to a stop and publishes it before returning
