@@ -116,9 +116,7 @@ class ServoCore:
 
     def brake(self) -> Command:
         """A command toward standstill (zeros before the controller is built)."""
-        if self.controller is None:
-            return zero_command(self.robot.spec.controlled_joints)
-        return self.controller.brake()
+        return self.controller.brake() if self.controller else zero_command(self.robot.spec.controlled_joints)
 
     # ------------------------------------------------------------- inputs, controls
     def _take_infos(self, infos: Mapping[str, PinholeCamera]) -> None:

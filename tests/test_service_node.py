@@ -1,0 +1,100 @@
+"""`ServoNode` in this process on a real router: the `{ns}/queue` queryable answers the
+service's own view of its targets, and bad control input gets its `{ns}/errors` entry."""
+
+from __future__ import annotations
+
+import json
+import threading
+import time
+from collections.abc import Iterator
+from typing import Any
+
+import pytest
+import zenoh
+
+from qpservo.config import load_config
+from qpservo.messages import decode_target, encode, encode_target
+from qpservo.robot import RobotSpec
+from qpservo.service.node import ServoNode
+from qpservo.transport import make_config
+from qpservo_sim.kinematic import stereo_cameras
+
+NAME = "nodetest"
+NS = f"qpservo/{NAME}"
+
+
+@pytest.fixture
+def node(router_endpoint: str, zenoh_session: zenoh.Session) -> Iterator[ServoNode]:
+    """A running node whose camera info a stand-in camera pair answers."""
+    cameras = zip(("left", "right"), stereo_cameras(), strict=True)
+    infos = {f"{NS}/camera/{side}/info": encode(camera.to_info()) for side, camera in cameras}
+    queryables = [zenoh_session.declare_queryable(key, lambda q, key=key, info=info: q.reply(key, info))
+                  for key, info in infos.items()]
+    session = zenoh.open(make_config("client", connect=[router_endpoint]))
+    spec = RobotSpec.load("panda")
+    service = ServoNode(session, spec, load_config(spec.default_config_path), NAME)
+    stop = threading.Event()
+    worker = threading.Thread(target=service.run, args=(stop,))
+    worker.start()
+    try:
+        yield service
+    finally:
+        stop.set()
+        worker.join(5.0)
+        service.close()
+        session.close()
+        for queryable in queryables:
+            queryable.undeclare()
+
+
+def _queue(session: zenoh.Session) -> dict[str, Any]:
+    replies = [r.ok for r in session.get(f"{NS}/queue", timeout=2.0) if r.ok is not None]
+    assert len(replies) == 1, "one service answers"
+    return dict(json.loads(replies[0].payload.to_bytes()))
+
+
+def _until(session: zenoh.Session, predicate: Any, timeout_s: float = 5.0) -> dict[str, Any]:
+    deadline = time.monotonic() + timeout_s
+    while True:
+        listing = _queue(session)
+        if predicate(listing) or time.monotonic() > deadline:
+            return listing
+        time.sleep(0.02)
+
+
+def _target(target_id: str, mode: str, **fields: Any) -> bytes:
+    return json.dumps({"id": target_id, "left": [320.0, 250.0], "right": [300.0, 250.0], "mode": mode,
+                       **fields}).encode()
+
+
+def test_the_queue_queryable_answers_the_active_target_and_the_queue_in_order(
+        node: ServoNode, zenoh_session: zenoh.Session) -> None:
+    assert _queue(zenoh_session) == {"active": None, "queue": []}
+    _until(zenoh_session, lambda _: node.core.controller is not None)  # camera info taken
+    sent = {"a": _target("a", "replace", on_arrival="close"), "b": _target("b", "queue", angle_deg=10.0),
+            "c": _target("c", "queue", tolerance_px=1.5)}
+    for payload in sent.values():
+        zenoh_session.put(f"{NS}/target", payload)
+    listing = _until(zenoh_session, lambda q: len(q["queue"]) == 2)
+    as_encoded = {k: json.loads(encode_target(decode_target(p, [(640, 480)] * 2, k))) for k, p in sent.items()}
+    assert listing == {"active": as_encoded["a"], "queue": [as_encoded["b"], as_encoded["c"]]}
+    zenoh_session.put(f"{NS}/target", _target("d", "replace"))
+    listing = _until(zenoh_session, lambda q: q["active"] is not None and q["active"]["id"] == "d")
+    assert (listing["active"]["id"], listing["queue"]) == ("d", [])
+
+
+def test_a_bad_target_gets_an_error_and_leaves_the_queue(node: ServoNode, zenoh_session: zenoh.Session) -> None:
+    errors: list[dict[str, Any]] = []
+    sub = zenoh_session.declare_subscriber(f"{NS}/errors", lambda s: errors.append(json.loads(s.payload.to_bytes())))
+    _until(zenoh_session, lambda _: node.core.controller is not None)
+    zenoh_session.put(f"{NS}/target", _target("a", "replace"))
+    zenoh_session.put(f"{NS}/target", _target("b", "queue"))
+    _until(zenoh_session, lambda q: len(q["queue"]) == 1)
+    zenoh_session.put(f"{NS}/target", b'{"left": [1, 2], "right": [1e9, 2]}')
+    deadline = time.monotonic() + 5.0
+    while not errors and time.monotonic() < deadline:
+        time.sleep(0.01)
+    sub.undeclare()
+    assert [e["key"] for e in errors] == [f"{NS}/target"] and "outside" in errors[0]["reason"]
+    listing = _queue(zenoh_session)
+    assert (listing["active"]["id"], [t["id"] for t in listing["queue"]]) == ("a", ["b"])
