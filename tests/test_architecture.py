@@ -1,7 +1,8 @@
 """The import-linter contracts hold, and each one fails when broken.
 
 `lint-imports` (pyproject `[tool.importlinter]`) runs on the tree; then, per contract, on a
-copy of the tree with one forbidden import added, where it must report that contract broken.
+copy of the tree with one forbidden import added, where it must report that contract broken
+(and only it, or the contracts downstream of it in `ALSO_BROKEN`).
 """
 
 from __future__ import annotations
@@ -23,8 +24,12 @@ VIOLATIONS = {
     "the sim never imports the clients": ("sim/qpservo_sim/noise.py", "import qpservo_clients.client"),
     "the controller core is transport-free": ("qpservo/features.py", "import zenoh"),
     "the service core and the image pairing are transport-free": ("qpservo/service/pairing.py", "import zenoh"),
-    "perception never imports the service": ("qpservo/perception/image.py", "import qpservo.service.node"),
+    "perception never imports the service": ("qpservo/perception/image.py", "import qpservo.service.pairing"),
 }
+ALSO_BROKEN = {
+    "the controller core is transport-free": {"the service core and the image pairing are transport-free"},
+}
+"""Contracts a violation breaks too: the service core imports the controller core."""
 
 
 def _lint(root: Path) -> subprocess.CompletedProcess[str]:
@@ -59,6 +64,7 @@ def test_each_contract_fails_when_broken(tree_copy: Path, contract: str) -> None
         done = _lint(tree_copy)
     finally:
         target.write_text(original)
+    broken = {contract} | ALSO_BROKEN.get(contract, set())
     assert done.returncode != 0
-    assert f"{contract} BROKEN" in done.stdout, done.stdout
-    assert f"{len(VIOLATIONS) - 1} kept, 1 broken" in done.stdout, done.stdout
+    assert all(f"{c} BROKEN" in done.stdout for c in broken), done.stdout
+    assert f"{len(VIOLATIONS) - len(broken)} kept, {len(broken)} broken" in done.stdout, done.stdout
