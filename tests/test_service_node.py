@@ -6,7 +6,7 @@ from __future__ import annotations
 import json
 import threading
 import time
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from typing import Any
 
 import pytest
@@ -28,8 +28,7 @@ def node(router_endpoint: str, zenoh_session: zenoh.Session) -> Iterator[ServoNo
     """A running node whose camera info a stand-in camera pair answers."""
     cameras = zip(("left", "right"), stereo_cameras(), strict=True)
     infos = {f"{NS}/camera/{side}/info": encode(camera.to_info()) for side, camera in cameras}
-    queryables = [zenoh_session.declare_queryable(key, lambda q, key=key, info=info: q.reply(key, info))
-                  for key, info in infos.items()]
+    queryables = [zenoh_session.declare_queryable(key, _replier(key, info)) for key, info in infos.items()]
     session = zenoh.open(make_config("client", connect=[router_endpoint]))
     spec = RobotSpec.load("panda")
     service = ServoNode(session, spec, load_config(spec.default_config_path), NAME)
@@ -45,6 +44,10 @@ def node(router_endpoint: str, zenoh_session: zenoh.Session) -> Iterator[ServoNo
         session.close()
         for queryable in queryables:
             queryable.undeclare()
+
+
+def _replier(key: str, payload: bytes) -> Callable[[zenoh.Query], None]:
+    return lambda query: query.reply(key, payload)
 
 
 def _queue(session: zenoh.Session) -> dict[str, Any]:
