@@ -19,7 +19,8 @@ import numpy as np
 
 from qpservo.geometry import wrap_line_angle
 from qpservo.perception.gripper import GripperDetection, feature_from_fingertips
-from qpservo_sim.world import STEREO, World
+from qpservo_sim.stereo_rig import STEREO
+from qpservo_sim.world import World
 
 NOMINAL_Q = np.array([0.0, -0.3, 0.0, -2.2, 0.0, 1.9, 0.785])
 SPREAD_Q = np.array([0.45, 0.3, 0.45, 0.3, 0.45, 0.3, 0.5])
@@ -60,7 +61,7 @@ class FrameSource:
             self.seg.update_scene(self.world.data, camera=c)
             seg = self.seg.render()
             is_geom = seg[:, :, 1] == int(mujoco.mjtObj.mjOBJ_GEOM)
-            T_cam_world = np.linalg.inv(self.world.T_world_cam(c))
+            T_cam_world = np.linalg.inv(self.world.stereo.T_world_cam(c))
             for si, (site, g) in enumerate(zip(self.sites, self.marker_geoms, strict=True)):
                 p = T_cam_world[:3, :3] @ self.world.site_world(site) + T_cam_world[:3, 3]
                 r_px = cam.fy * float(self.world.model.geom_size[g][0]) / p[2]
@@ -85,7 +86,7 @@ class FrameSource:
         `distance_m` before it; `clear_occluder` puts it back."""
         adr = self._object_qpos_adr()
         self._object_home = self.world.data.qpos[adr : adr + 3].copy()
-        eye = self.world.T_world_cam(STEREO[camera])[:3, 3]
+        eye = self.world.stereo.T_world_cam(STEREO[camera])[:3, 3]
         p = self.world.site_world(self.sites[site])
         ray = (p - eye) / np.linalg.norm(p - eye)
         self.world.data.qpos[adr : adr + 3] = p - distance_m * ray

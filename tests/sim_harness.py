@@ -17,7 +17,8 @@ import zenoh
 from qpservo.camera import PinholeCamera
 from qpservo.transport import make_config
 from qpservo_sim.node import NodeConfig, SimNode
-from qpservo_sim.world import STEREO, World
+from qpservo_sim.stereo_rig import STEREO
+from qpservo_sim.world import World
 
 NAME = "simtest"
 NS = f"qpservo/{NAME}"

@@ -23,7 +23,7 @@ from sim_harness import NS, SimClient, running_sim
 from qpservo.camera import PinholeCamera
 from qpservo.messages import MAX_JSON_BYTES
 from qpservo_sim.scene import list_scenes, load_scene
-from qpservo_sim.world import STEREO
+from qpservo_sim.stereo_rig import STEREO
 
 ARM = [f"joint{i}" for i in range(1, 8)]
 PANDA_SCENES = [s for s in list_scenes() if load_scene(s).robot.name == "panda"]

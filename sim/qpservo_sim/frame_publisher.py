@@ -20,7 +20,8 @@ import zenoh
 
 from qpservo.messages import encode_joint_state, encode_truth, image_attachment
 from qpservo_sim.noise import JointStateNoise
-from qpservo_sim.world import STEREO, World
+from qpservo_sim.stereo_rig import STEREO
+from qpservo_sim.world import World
 
 JSON = zenoh.Encoding.APPLICATION_JSON
 

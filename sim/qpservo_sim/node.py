@@ -44,7 +44,8 @@ from qpservo.transport import namespace
 from qpservo_sim.calibration import perturb_camera
 from qpservo_sim.frame_publisher import JSON, FramePublisher
 from qpservo_sim.noise import JointStateNoise
-from qpservo_sim.world import STEREO, World
+from qpservo_sim.stereo_rig import STEREO
+from qpservo_sim.world import World
 
 MAX_LAG_S = 0.25
 """Real time: a sim this far behind the monotonic clock stops trying to catch up [s]."""

@@ -6,7 +6,8 @@ from pathlib import Path
 
 import cv2
 
-from qpservo_sim.world import STEREO, World
+from qpservo_sim.stereo_rig import STEREO
+from qpservo_sim.world import World
 
 
 def save_snapshot(world: World, out_dir: Path) -> list[Path]:

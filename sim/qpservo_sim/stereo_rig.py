@@ -1,0 +1,111 @@
+"""The scene's stereo cameras: their true models, their poses now, projection and images.
+
+MuJoCo cameras look along -z with y up; the optical frame (x right, y down, z
+forward) is that frame turned by pi about x, `R_mjcam_optical = diag(1, -1, -1)`.
+Intrinsics from the vertical field of view and the MJCF resolution (w, h):
+
+    fx = fy = (h / 2) / tan(fovy / 2),  cx = (w - 1) / 2,  cy = (h - 1) / 2
+
+(pixel centres at integers, OpenCV). A camera's model is its optical frame in its
+parent (`world`, or the body it is mounted on); its pose now is `T_world_cam`.
+
+Images are rendered RGB (H, W, 3) uint8; a `mono8` scene delivers the BT.601 luma
+of the render, (H, W) uint8, like a grayscale imager.
+"""
+
+from __future__ import annotations
+
+import math
+
+import cv2
+import mujoco
+import numpy as np
+
+from qpservo.camera import PinholeCamera
+from qpservo.errors import InvalidCameraError, RobotModelError
+
+STEREO = ("left", "right")
+R_MJCAM_OPTICAL = np.diag([1.0, -1.0, -1.0])
+"""Optical frame axes in MuJoCo camera axes (a rotation by pi about x)."""
+
+
+class StereoRig:
+    """The `left` and `right` cameras of a compiled scene.
+
+    Args:
+        encoding: what the cameras deliver, `rgb8` or `mono8` (the scene's `[images] encoding`).
+        scene: the scene's name, for the errors.
+    """
+
+    def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, encoding: str, scene: str) -> None:
+        for cam in STEREO:
+            if mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, cam) < 0:
+                raise RobotModelError(f"scene {scene} needs cameras {STEREO}")
+        self.model, self.data = model, data
+        self.encoding = encoding
+        self._renderer: mujoco.Renderer | None = None
+
+    def camera_models(self) -> tuple[PinholeCamera, PinholeCamera]:
+        """The TRUE (left, right) cameras: intrinsics and optical-frame pose in the parent."""
+        left, right = (self._camera_model(name) for name in STEREO)
+        return left, right
+
+    def _camera_model(self, name: str) -> PinholeCamera:
+        cam = self.model.camera(name)
+        width, height = (int(v) for v in self.model.cam_resolution[cam.id])
+        fy = (height / 2.0) / math.tan(math.radians(float(cam.fovy[0])) / 2.0)
+        K = np.array([[fy, 0.0, (width - 1) / 2.0], [0.0, fy, (height - 1) / 2.0], [0, 0, 1]])
+        R = np.zeros(9)
+        mujoco.mju_quat2Mat(R, cam.quat)
+        T = np.eye(4)
+        T[:3, :3] = R.reshape(3, 3) @ R_MJCAM_OPTICAL
+        T[:3, 3] = cam.pos
+        body = int(cam.bodyid[0])
+        parent = "world" if body == 0 else self.model.body(body).name
+        return PinholeCamera(width, height, K, parent_frame=parent, T_parent_cam=T)
+
+    def T_world_cam(self, name: str) -> np.ndarray:
+        """Pose of camera `name`'s optical frame in the world, now [m]."""
+        cam = self.data.camera(name)
+        T = np.eye(4)
+        T[:3, :3] = cam.xmat.reshape(3, 3) @ R_MJCAM_OPTICAL
+        T[:3, 3] = cam.xpos
+        return T
+
+    def project(self, p_world: np.ndarray) -> dict[str, list[float]]:
+        """True pixels of a world point in each camera that sees it in front (else omitted)."""
+        out = {}
+        for name, model in zip(STEREO, self.camera_models(), strict=True):
+            T = self.T_world_cam(name)
+            p_cam = T[:3, :3].T @ (np.asarray(p_world) - T[:3, 3])
+            try:
+                out[name] = model.project(p_cam).tolist()
+            except InvalidCameraError:
+                continue
+        return out
+
+    def render(self, camera: str) -> np.ndarray:
+        """RGB image (H, W, 3) uint8 of one camera (the renderer is made on first use)."""
+        if self._renderer is None:
+            cam = self.model.camera(STEREO[0]).id
+            width, height = (int(v) for v in self.model.cam_resolution[cam])
+            self._renderer = mujoco.Renderer(self.model, height=height, width=width)
+        self._renderer.update_scene(self.data, camera=camera)
+        return np.asarray(self._renderer.render())
+
+    def render_stereo(self) -> tuple[np.ndarray, np.ndarray]:
+        """The (left, right) RGB images, (H, W, 3) uint8."""
+        return self.render(STEREO[0]), self.render(STEREO[1])
+
+    def images(self) -> tuple[np.ndarray, np.ndarray]:
+        """The (left, right) images as the cameras deliver them: rgb8 (H, W, 3) or mono8 (H, W)."""
+        left, right = self.render_stereo()
+        if self.encoding == "mono8":
+            return (cv2.cvtColor(left, cv2.COLOR_RGB2GRAY), cv2.cvtColor(right, cv2.COLOR_RGB2GRAY))
+        return left, right
+
+    def close(self) -> None:
+        """Free the renderer's GL context."""
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None

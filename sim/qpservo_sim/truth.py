@@ -1,0 +1,57 @@
+"""Ground truth of a World: what evaluation compares against, never what the controller reads.
+
+INTERFACE `sim/truth` without `seq`, at the world's sim time `stamp` [s]:
+
+    q                       every reported joint [rad, m] (`World.joint_names` order)
+    tcp_world, tcp_px       the fingertip centre in the world [m] and its true pixels
+    objects.{name}          `pos` of the object body, `marker_world`, `marker_px`
+    cameras.{side}          `T_world_camera`, the optical frame now (4x4, [m])
+
+and the extensions `fingertips.{site}: {world, px}` (the fingertip marker sites) and,
+for a scripted body, `body: {phase, walk_end_s, base_pos, base_quat}` (phase
+`waiting`, `walking` or `standing`). Pixels `{side: [u, v]}` list only the cameras
+that see the point in front (`StereoRig.project`).
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Any
+
+from qpservo_sim.scene import MARKER_SITE, OBJECT_BODY
+from qpservo_sim.stereo_rig import STEREO
+
+if TYPE_CHECKING:
+    from qpservo_sim.world import World
+
+
+def ground_truth(world: World) -> dict[str, Any]:
+    """The `sim/truth` dict (without `seq`) of `world` now."""
+    project = world.stereo.project
+    tcp = world.site_world(world.scene.robot.tcp_site)
+    fingertips = {}
+    for site in world.scene.robot.fingertip_sites:
+        p_world = world.site_world(site)
+        fingertips[site] = {"world": p_world.tolist(), "px": project(p_world)}
+    objects = {}
+    for name in world.object_names:
+        marker = world.site_world(f"{name}/{MARKER_SITE}")
+        objects[name] = {
+            "pos": world.data.body(f"{name}/{OBJECT_BODY}").xpos.tolist(),
+            "marker_world": marker.tolist(),
+            "marker_px": project(marker),
+        }
+    extra: dict[str, Any] = {}
+    pose = world.body_pose()
+    if pose is not None and world.motion is not None:
+        extra["body"] = {"phase": pose.phase, "walk_end_s": world.motion.spec.walk_end_s,
+                         "base_pos": pose.base_pos.tolist(), "base_quat": pose.base_quat.tolist()}
+    return {
+        **extra,
+        "stamp": world.time_s,
+        "q": world.joint_state()["position"],
+        "tcp_world": tcp.tolist(),
+        "tcp_px": project(tcp),
+        "fingertips": fingertips,
+        "objects": objects,
+        "cameras": {name: {"T_world_camera": world.stereo.T_world_cam(name).tolist()} for name in STEREO},
+    }
