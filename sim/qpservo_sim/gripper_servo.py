@@ -25,7 +25,7 @@ class GripperServo:
 
     def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, scene: Scene) -> None:
         self._data = data
-        self._scene = scene.name
+        self._scene_name = scene.name
         self._spec = scene.robot.gripper
         self._act = actuator_id(model, scene.gripper_actuator, scene.name) if scene.gripper_actuator else None
         self._finger_qadr = np.array([joint(model, n, scene.name).qposadr[0] for n in scene.robot.gripper_joints],
@@ -42,7 +42,7 @@ class GripperServo:
     def set(self, action: str, at_once: bool = False) -> None:
         """Move toward `open` or `close` at the hand's speed (`at_once`: jump there)."""
         if self._act is None or self._spec is None:
-            raise InvalidInputError(f"scene {self._scene} has no gripper actuator")
+            raise InvalidInputError(f"scene {self._scene_name} has no gripper actuator")
         self._target = self._spec.position(action)
         if at_once:
             self._data.ctrl[self._act] = self._target
