@@ -7,17 +7,52 @@ rejects unknown keys, wrong types and out-of-range values with a clear message.
 from __future__ import annotations
 
 import dataclasses
+import enum
 import math
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, TypeVar
 
 from qpservo.errors import InvalidConfigError
 
-CONTROL_MODES = ("qp", "pinv", "pbvs")
 COMMAND_OUTPUTS = ("velocity", "acceleration", "both")
-AFTER_CONVERGENCE = ("brake", "track")
+
+
+class ControlMode(enum.StrEnum):
+    """The control law `Controller` runs; the configuration value is the lower-case name."""
+
+    QP = "qp"
+    """The constrained QP (every limit)."""
+    PINV = "pinv"
+    """The paper's law (Eq. 8), `v = -(alpha / dt) J^+ e`, no limits."""
+    PBVS = "pbvs"
+    """Baseline: triangulate the target once, servo the model's TCP there under the limits."""
+
+
+class AfterConvergence(enum.StrEnum):
+    """What the controller does once a target is reached."""
+
+    BRAKE = "brake"
+    """Stop and hold until the next target."""
+    TRACK = "track"
+    """Keep servoing the image error while reporting converged (moving targets or cameras)."""
+
+
+Choice = TypeVar("Choice", bound=enum.Enum)
+
+
+def parse_choice(choices: type[Choice], name: str, value: object) -> Choice:
+    """`value` (a member or its value, e.g. the string from TOML) as a member of `choices`.
+
+    Raises:
+        InvalidConfigError: `value` is none of them; the message lists the valid values.
+    """
+    try:
+        return choices(value)
+    except ValueError:
+        valid = [member.value for member in choices]
+        raise InvalidConfigError(f"{name} must be one of {valid}, got {value!r}") from None
 
 
 @dataclass(frozen=True)
@@ -62,7 +97,7 @@ class ControllerConfig:
             a constant drift. 0 disables it [1/s].
     """
 
-    mode: str = "qp"
+    mode: ControlMode = ControlMode.QP
     solver: str = "osqp"
     solver_eps: float = 1e-5
     control_period_s: float = 1.0 / 30.0
@@ -83,19 +118,18 @@ class ControllerConfig:
     tolerance_px: float = 2.0
     tolerance_angle_deg: float = 2.0
     settle_frames: int = 5
-    after_convergence: str = "brake"
+    after_convergence: AfterConvergence = AfterConvergence.BRAKE
     stall_window_s: float = 1.5
     stall_min_improvement_px: float = 0.3
     stall_min_improvement_frac: float = 0.02
     velocity_feedback_1_s: float = 0.0
 
     def __post_init__(self) -> None:
-        if self.after_convergence not in AFTER_CONVERGENCE:
-            raise InvalidConfigError(
-                f"after_convergence must be one of {AFTER_CONVERGENCE}, got {self.after_convergence!r}"
-            )
-        if self.mode not in CONTROL_MODES:
-            raise InvalidConfigError(f"mode must be one of {CONTROL_MODES}, got {self.mode!r}")
+        # strings (TOML, JSON, keyword arguments) become members; anything else is refused
+        object.__setattr__(self, "mode", parse_choice(ControlMode, "mode", self.mode))
+        object.__setattr__(
+            self, "after_convergence", parse_choice(AfterConvergence, "after_convergence", self.after_convergence)
+        )
         _check_range(self, "alpha", 0.0, 1.0, low_open=True)
         _check_range(self, "fov_gain", 0.0, 1.0, low_open=True)
         _check_range(self, "posture_gain", 0.0, 1.0)
@@ -135,6 +169,8 @@ def from_mapping(cls: type, data: dict[str, Any], where: str) -> Any:
         default = getattr(defaults, key)
         if isinstance(default, float) and isinstance(value, int) and not isinstance(value, bool):
             value = float(value)
+        if isinstance(default, enum.Enum) and isinstance(value, str):
+            value = parse_choice(type(default), f"{where}.{key}", value)
         if type(value) is not type(default):
             raise InvalidConfigError(
                 f"{where}.{key} must be {type(default).__name__}, got {type(value).__name__} {value!r}"
@@ -185,7 +221,12 @@ class Config:
     service: ServiceConfig = field(default_factory=ServiceConfig)
 
     def to_dict(self) -> dict[str, Any]:
-        return dataclasses.asdict(self)
+        """Plain JSON-serialisable values (choices as their strings, as in the TOML)."""
+        return dataclasses.asdict(self, dict_factory=_plain_values)
+
+
+def _plain_values(items: list[tuple[str, Any]]) -> dict[str, Any]:
+    return {key: value.value if isinstance(value, enum.Enum) else value for key, value in items}
 
 
 def load_config(path: Path | None) -> Config:

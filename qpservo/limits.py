@@ -3,7 +3,7 @@
 mink's `VelocityLimit` is used as it is. Joint position and acceleration limits are
 written here as per-joint velocity boxes `lo <= v <= hi` on the controlled joints:
 
-* `AccelerationLimit`: `|v - v_prev| <= a_max dt`.
+* `AccelerationLimit`: `|v - v_prev| <= a_max dt`, built each frame with that frame's `v_prev`.
 * `PositionLimit`: the joint must be able to stop inside its range (less a margin)
   with the acceleration it has: moving at `v` for one period then braking at `a_max`
   covers `v dt + v^2 / (2 a_max)`, so with `d` the distance left to the limit,
@@ -18,16 +18,21 @@ written here as per-joint velocity boxes `lo <= v <= hi` on the controlled joint
   (`f L / Z`), i.e. the finger line stays within `acos(ratio)` of every image plane,
   so neither marker hides behind the other and the angle feature stays defined (the
   paper assumes this; here it is enforced). Linearised like the field of view.
+
+The image limits are built each frame with that frame's model view (`StereoView.views`,
+the fingertips' model pixels and Jacobians at the measured joint positions). Every limit
+returns its constraint as data; none keeps state between frames.
 """
 
 from __future__ import annotations
 
 import abc
+from collections.abc import Sequence
 
 import mink
 import numpy as np
 
-from qpservo.features import StereoView
+from qpservo.features import CameraView
 from qpservo.robot import RobotModel
 
 
@@ -43,25 +48,25 @@ class JointVelocityBoxLimit(mink.Limit, abc.ABC):
         self._P[np.arange(n), robot.controlled_dofs] = 1.0
 
     @abc.abstractmethod
-    def velocity_bounds(self, dt: float) -> tuple[np.ndarray, np.ndarray]:
-        """(lo, hi) velocity bounds of the controlled joints at the robot's configuration."""
+    def velocity_bounds(self, configuration: mink.Configuration, dt: float) -> tuple[np.ndarray, np.ndarray]:
+        """(lo, hi) velocity bounds of the controlled joints at `configuration` [rad/s]."""
 
     def compute_qp_inequalities(self, configuration: mink.Configuration, dt: float) -> mink.Constraint:
-        lo, hi = self.velocity_bounds(dt)
+        lo, hi = self.velocity_bounds(configuration, dt)
         return mink.Constraint(G=np.vstack([self._P, -self._P]), h=np.concatenate([hi * dt, -lo * dt]))
 
 
 class AccelerationLimit(JointVelocityBoxLimit):
-    """`|v - v_prev| <= a_max dt` on the controlled joints."""
+    """`|v - v_prev| <= a_max dt` on the controlled joints, `v_prev` [rad/s] the previous command."""
 
     name = "acceleration"
 
-    def __init__(self, robot: RobotModel) -> None:
+    def __init__(self, robot: RobotModel, previous_velocity: np.ndarray) -> None:
         super().__init__(robot)
         self.a_max = robot.spec.acceleration_limits_rad_s2
-        self.previous_velocity = np.zeros(len(robot.controlled_dofs))
+        self.previous_velocity = np.asarray(previous_velocity, dtype=float)
 
-    def velocity_bounds(self, dt: float) -> tuple[np.ndarray, np.ndarray]:
+    def velocity_bounds(self, configuration: mink.Configuration, dt: float) -> tuple[np.ndarray, np.ndarray]:
         step = self.a_max * dt
         return self.previous_velocity - step, self.previous_velocity + step
 
@@ -76,8 +81,8 @@ class PositionLimit(JointVelocityBoxLimit):
         self.margin_rad = margin_rad
         self.a_max = robot.spec.acceleration_limits_rad_s2
 
-    def velocity_bounds(self, dt: float) -> tuple[np.ndarray, np.ndarray]:
-        q = self.robot.q_controlled
+    def velocity_bounds(self, configuration: mink.Configuration, dt: float) -> tuple[np.ndarray, np.ndarray]:
+        q = configuration.q[self.robot.controlled_qpos]
         d_hi = np.maximum(self.robot.q_max - self.margin_rad - q, 0.0)
         d_lo = np.maximum(q - (self.robot.q_min + self.margin_rad), 0.0)
         a = self.a_max
@@ -89,15 +94,14 @@ class FieldOfViewLimit(mink.Limit):
 
     name = "fov"
 
-    def __init__(self, view: StereoView, margin_px: float, gain: float) -> None:
-        self.last: mink.Constraint | None = None  # this frame's rows, read back for status
-        self.view = view
+    def __init__(self, views: Sequence[CameraView], margin_px: float, gain: float) -> None:
+        self.views = tuple(views)
         self.margin_px = margin_px
         self.gain = gain
 
     def compute_qp_inequalities(self, configuration: mink.Configuration, dt: float) -> mink.Constraint:
         G_rows, h_rows = [], []
-        for v in self.view.views:
+        for v in self.views:
             lo = -0.5 + self.margin_px
             hi = np.array([v.camera.width, v.camera.height]) - 0.5 - self.margin_px
             for k in range(2):
@@ -107,8 +111,7 @@ class FieldOfViewLimit(mink.Limit):
                         max(self.gain * (hi[axis] - v.px[k, axis]), 0.0),
                         max(self.gain * (v.px[k, axis] - lo), 0.0),
                     ]
-        self.last = mink.Constraint(G=np.array(G_rows), h=np.array(h_rows))
-        return self.last
+        return mink.Constraint(G=np.array(G_rows), h=np.array(h_rows))
 
 
 class FingertipSeparationLimit(mink.Limit):
@@ -116,15 +119,14 @@ class FingertipSeparationLimit(mink.Limit):
 
     name = "separation"
 
-    def __init__(self, view: StereoView, ratio: float, gain: float) -> None:
-        self.last: mink.Constraint | None = None  # this frame's rows, read back for status
-        self.view = view
+    def __init__(self, views: Sequence[CameraView], ratio: float, gain: float) -> None:
+        self.views = tuple(views)
         self.ratio = ratio
         self.gain = gain
 
     def compute_qp_inequalities(self, configuration: mink.Configuration, dt: float) -> mink.Constraint:
         G_rows, h_rows = [], []
-        for v in self.view.views:
+        for v in self.views:
             length_m = float(np.linalg.norm(v.P_cam[0] - v.P_cam[1]))
             focal_px = 0.5 * (v.camera.fx + v.camera.fy)
             required = self.ratio * focal_px * length_m / float(np.mean(v.P_cam[:, 2]))
@@ -133,5 +135,4 @@ class FingertipSeparationLimit(mink.Limit):
             # d separation = (delta / |delta|)^T (J_a - J_b) dq  >=  -gain (separation - required)
             G_rows.append(-(delta / max(separation, 1e-9)) @ (v.J[0] - v.J[1]))
             h_rows.append(max(self.gain * (separation - required), 0.0))
-        self.last = mink.Constraint(G=np.array(G_rows), h=np.array(h_rows))
-        return self.last
+        return mink.Constraint(G=np.array(G_rows), h=np.array(h_rows))

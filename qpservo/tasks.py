@@ -1,14 +1,18 @@
-"""`StereoImageTask`: the stereo image error as a mink task.
+"""`StereoImageTask` and `TcpPositionTask`: one frame's servo objective as a mink task.
 
-The QP minimises `|| W (J dq + alpha e) ||^2` (mink's task form) where `e` is the
-stereo image error MEASURED in the images (set each frame with `set_error`) and
-`J = ds/dq` comes from the MODEL (calibrated cameras + kinematics). Closing the loop
-on measured pixels is what makes stereo IBVS robust to calibration error.
+Both are built each frame from what that frame measured and computed, and change no
+state afterwards: `compute_error` and `compute_jacobian` return what they were given.
 
-`alpha` is the fraction of the error corrected per control period, lowered when
-needed so that no camera's feature moves more than `max_step_px` (and no angle more
-than `max_step_rad`) per period: large errors are corrected along a straight image
-path at bounded speed instead of saturating joint velocity limits.
+The QP minimises `|| W (J dq + gain e) ||^2` (mink's task form). For the image task `e`
+is the stereo image error MEASURED in the images and `J = ds/dq` comes from the MODEL
+(calibrated cameras + kinematics); closing the loop on measured pixels is what makes
+stereo IBVS robust to calibration error.
+
+The gain is `alpha`, the fraction of the error corrected per control period, lowered
+(`step_limited_gain`) so that no camera's feature moves more than `max_step_px` (and no
+angle more than `max_step_rad`, no TCP more than `max_step_m`) per period: large errors
+are corrected along a straight path at bounded speed instead of saturating joint
+velocity limits.
 """
 
 from __future__ import annotations
@@ -17,93 +21,91 @@ import mink
 import numpy as np
 
 from qpservo.errors import InvalidInputError
-from qpservo.features import StereoView, features_per_camera, pixel_error_norms
+from qpservo.features import features_per_camera, pixel_error_norms
 from qpservo.robot import RobotModel
 
 
+def step_limited_gain(alpha: float, *norm_and_max_step: tuple[float, float]) -> float:
+    """The largest gain `<= alpha` with `gain * norm <= max_step` for every (norm, max_step)."""
+    gain = alpha
+    for norm, max_step in norm_and_max_step:
+        if norm * gain > max_step:
+            gain = max_step / norm
+    return gain
+
+
+def image_task_cost(with_angle: bool, angle_weight_px_per_rad: float, cameras: int = 2) -> np.ndarray:
+    """The image task's weights `W`: 1 per pixel, `angle_weight_px_per_rad` per angle."""
+    cost = np.ones(features_per_camera(with_angle) * cameras)
+    if with_angle:
+        cost[2::3] = angle_weight_px_per_rad
+    return cost
+
+
 class StereoImageTask(mink.Task):
-    """Drive the stacked stereo image error to zero (paper Eq. 8, as a QP objective).
+    """Drive this frame's measured stereo image error to zero (paper Eq. 8, as a QP objective).
 
     Attributes:
-        with_angle: 6-D point+angle error (paper Eq. 9) instead of the 4-D point error.
-        alpha: nominal fraction of the error corrected per control period, in (0, 1].
+        error: measured `e = s - s*` (k,) [px, rad]: 4-D points or 6-D points + angles (Eq. 9).
+        jacobian: the model's `ds/dq` (k, nv) at this frame's configuration.
+        with_angle: whether `error` has the angle rows.
     """
 
     def __init__(
         self,
-        view: StereoView,
+        error: np.ndarray,
+        jacobian: np.ndarray,
         with_angle: bool,
+        *,
         alpha: float,
         max_step_px: float,
         max_step_rad: float,
         angle_weight_px_per_rad: float,
         lm_damping: float = 0.0,
     ) -> None:
-        per = features_per_camera(with_angle)
-        cost = np.ones(per * len(view.cameras))
-        if with_angle:
-            cost[2::3] = angle_weight_px_per_rad
-        super().__init__(cost=cost, gain=alpha, lm_damping=lm_damping)
-        self.view = view
-        self.with_angle = with_angle
-        self.alpha = alpha
-        self.max_step_px = max_step_px
-        self.max_step_rad = max_step_rad
-        self._error: np.ndarray | None = None
-
-    def set_error(self, error: np.ndarray) -> None:
-        """Set this frame's measured error `e = s - s*` and the step-limited gain."""
         error = np.asarray(error, dtype=float)
-        if error.shape != self.cost.shape or not np.all(np.isfinite(error)):
+        cost = image_task_cost(with_angle, angle_weight_px_per_rad, len(error) // features_per_camera(with_angle))
+        if error.shape != cost.shape or not np.all(np.isfinite(error)) or jacobian.shape[0] != len(error):
             raise InvalidInputError(
-                f"stereo error must be {self.cost.shape[0]} finite values, got {error.tolist()}"
+                f"stereo error must be {cost.shape[0]} finite values with one Jacobian row each, "
+                f"got {error.tolist()} and a Jacobian of shape {jacobian.shape}"
             )
-        gain = self.alpha
-        px_norm = float(np.max(pixel_error_norms(error, self.with_angle)))
-        if px_norm * gain > self.max_step_px:
-            gain = self.max_step_px / px_norm
-        if self.with_angle:
-            angle_norm = float(np.max(np.abs(error[2::3])))
-            if angle_norm * gain > self.max_step_rad:
-                gain = self.max_step_rad / angle_norm
-        self.gain = gain
-        self._error = error
+        px_norm = float(np.max(pixel_error_norms(error, with_angle)))
+        limits = [(px_norm, max_step_px)]
+        if with_angle:
+            limits.append((float(np.max(np.abs(error[2::3]))), max_step_rad))
+        super().__init__(cost=cost, gain=step_limited_gain(alpha, *limits), lm_damping=lm_damping)
+        self.error = error
+        self.jacobian = jacobian
+        self.with_angle = with_angle
 
     def compute_error(self, configuration: mink.Configuration) -> np.ndarray:
-        """The measured error set for this frame (independent of `configuration`)."""
-        if self._error is None:
-            raise InvalidInputError("StereoImageTask has no measured error: call set_error first")
-        return self._error
+        """The measured error this task was built with (independent of `configuration`)."""
+        return self.error
 
     def compute_jacobian(self, configuration: mink.Configuration) -> np.ndarray:
-        """`ds/dq` (k, nv) of the model features (the view must be updated at `configuration`)."""
-        return self.view.features(self.with_angle)[1]
+        """The model's `ds/dq` (k, nv) this task was built with."""
+        return self.jacobian
 
 
 class TcpPositionTask(mink.Task):
     """The position-based baseline's task: bring the model's TCP to a 3-D point.
 
-    `e = p_tcp(q) - p*` [m] with `J = J_tcp` (world frame, `mj_jac`); the gain is lowered
-    so the TCP moves at most `max_step_m` per period, as the image task limits pixels.
+    `e = p_tcp(q) - p*` [m] with `J = J_tcp` (world frame, `mj_jac`), weighted 1000 per
+    metre (errors on a millimetre scale); `gain` is fixed when built (the PBVS law uses
+    `step_limited_gain(alpha, (|e|, max_step_m))` so the TCP moves at most `max_step_m`
+    per period, as the image task limits pixels).
     """
 
-    def __init__(self, robot: RobotModel, alpha: float, max_step_m: float, lm_damping: float = 0.0) -> None:
-        super().__init__(cost=np.full(3, 1000.0), gain=alpha, lm_damping=lm_damping)  # [1/m] -> mm-scale
+    def __init__(self, robot: RobotModel, target_w: np.ndarray, gain: float, lm_damping: float = 0.0) -> None:
+        super().__init__(cost=np.full(3, 1000.0), gain=gain, lm_damping=lm_damping)
         self.robot = robot
-        self.alpha = alpha
-        self.max_step_m = max_step_m
-        self.target_w: np.ndarray | None = None
-
-    def set_target(self, point_w: np.ndarray) -> None:
-        self.target_w = np.asarray(point_w, dtype=float)
+        self.target_w = np.asarray(target_w, dtype=float)
+        if self.target_w.shape != (3,) or not np.all(np.isfinite(self.target_w)):
+            raise InvalidInputError(f"TCP target must be a finite 3-D point [m], got {target_w!r}")
 
     def compute_error(self, configuration: mink.Configuration) -> np.ndarray:
-        if self.target_w is None:
-            raise InvalidInputError("TcpPositionTask has no target point: call set_target first")
-        error = self.robot.site_position(self.robot.spec.tcp_site) - self.target_w
-        norm = float(np.linalg.norm(error))
-        self.gain = min(self.alpha, self.max_step_m / norm) if norm > 0 else self.alpha
-        return np.asarray(error)
+        return np.asarray(self.robot.site_position(self.robot.spec.tcp_site) - self.target_w)
 
     def compute_jacobian(self, configuration: mink.Configuration) -> np.ndarray:
         tcp = self.robot.spec.tcp_site

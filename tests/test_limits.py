@@ -39,7 +39,7 @@ def test_commands_respect_every_limit(q_frac, v_frac, target, angle, noise_px, s
     q = robot.q_min + margin + np.array(q_frac) * (robot.q_max - robot.q_min - 2 * margin)
     robot.set_controlled_positions(q)
     # a previous velocity the joint can still stop from (what any earlier command left)
-    lo, hi = controller.position_limit.velocity_bounds(dt)
+    lo, hi = controller.position_limit.velocity_bounds(robot.configuration, dt)
     v_max = robot.spec.velocity_limits_rad_s
     lo, hi = np.maximum(lo, -v_max), np.minimum(hi, v_max)
     v_prev = lo + np.array(v_frac) * (hi - lo)
@@ -66,7 +66,7 @@ def test_commands_respect_every_limit(q_frac, v_frac, target, angle, noise_px, s
     assert np.all(q_next >= robot.q_min) and np.all(q_next <= robot.q_max), "position limit"
     # and the joint can still stop inside its range from the new state
     robot.set_controlled_positions(q_next)
-    lo_next, hi_next = controller.position_limit.velocity_bounds(dt)
+    lo_next, hi_next = controller.position_limit.velocity_bounds(robot.configuration, dt)
     step = robot.spec.acceleration_limits_rad_s2 * dt
     assert np.all(vel - step <= hi_next + tol) and np.all(vel + step >= lo_next - tol), "braking viability"
     inside_margin = all(

@@ -80,8 +80,10 @@ def bench_qp(frames: int) -> dict[str, Any]:
             _, status = controller.step(obs)
             step_us.append(time.perf_counter() - t0)
             solve_us.append(status.solve_us * 1e-6)
-            mink_us.append(_time_mink_solve_ik(controller, solver.removeprefix(QPSOLVERS_PREFIX)
-                                               if solver != WARM_OSQP else "osqp"))
+            mink_s = _time_mink_solve_ik(controller, solver.removeprefix(QPSOLVERS_PREFIX)
+                                         if solver != WARM_OSQP else "osqp")
+            if mink_s is not None:
+                mink_us.append(mink_s)
         results["solvers"][solver] = {
             "qp_solve_us": summarize(solve_us, 1e6),
             "controller_step_us": summarize(step_us, 1e6),
@@ -92,16 +94,17 @@ def bench_qp(frames: int) -> dict[str, Any]:
     return results
 
 
-def _time_mink_solve_ik(controller: Controller, solver: str) -> float:
-    """One plain `mink.solve_ik` on the controller's current tasks and limits [s]."""
-    tasks = [controller.image_task_in_use, controller.posture_task, controller.damping_task]
-    limits = [*controller.hard_limits, controller.fov_limit, controller.separation_limit]
-    constraints = [controller.frozen_dofs] if controller.frozen_dofs is not None else None
+def _time_mink_solve_ik(controller: Controller, solver: str) -> float | None:
+    """One plain `mink.solve_ik` on the tasks and limits of the controller's last QP [s]
+    (None when that frame built none)."""
+    qp = controller.last_qp
+    if qp is None:
+        return None
     t0 = time.perf_counter()
     with contextlib.suppress(mink.NoSolutionFound):
         mink.solve_ik(
-            controller.robot.configuration, tasks, controller.dt_s, solver, damping=1e-9,
-            limits=limits, constraints=constraints,
+            controller.robot.configuration, qp.tasks, controller.dt_s, solver, damping=1e-9,
+            limits=qp.limits, constraints=list(qp.constraints) or None,
         )
     return time.perf_counter() - t0
 

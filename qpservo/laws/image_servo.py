@@ -1,0 +1,67 @@
+"""`ImageServo`: what the image-based laws (QP, pinv) share.
+
+Progress is measured in the images: within tolerance when every camera's point error is
+at most `tolerance_px` (and every angle error at most `tolerance_angle_deg`), and the
+error reduced is `|| W e ||` with the image task's weights `W`. While servoing (or
+tracking after convergence, `after_convergence = "track"`) the frame's image task is
+built from the measured error and the model's Jacobian, computed once; when the model's
+finger line points at a camera the angle is undefined there and the points alone are
+servoed that frame.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from qpservo.config import AfterConvergence, ControllerConfig
+from qpservo.errors import DegenerateFeatureError
+from qpservo.features import pixel_error_norms
+from qpservo.laws.law import Frame
+from qpservo.progress import ProgressTracker
+from qpservo.status import StatusCode
+from qpservo.tasks import StereoImageTask, image_task_cost
+
+ANGLE_ROWS = [2, 5]
+"""Rows of the angle features in a 6-D stereo error."""
+
+
+class ImageServo:
+    """Image-space progress of one target and each frame's `StereoImageTask`."""
+
+    def __init__(self, config: ControllerConfig) -> None:
+        self.config = config
+        self.progress = ProgressTracker.from_config(config)
+
+    def reset(self) -> None:
+        self.progress.reset()
+
+    def task(self, frame: Frame) -> tuple[StatusCode, StereoImageTask | None]:
+        """This frame's code, and the image task to servo (None: brake)."""
+        c = self.config
+        error, with_angle = frame.error, frame.with_angle
+        within = bool(np.all(pixel_error_norms(error, with_angle) <= frame.tolerance_px))
+        if with_angle:
+            within &= bool(np.all(np.abs(error[2::3]) <= math.radians(c.tolerance_angle_deg)))
+        weighted = float(np.linalg.norm(image_task_cost(with_angle, c.angle_weight_px_per_rad) * error))
+        code = self.progress.update(within, weighted)
+        tracking = code is StatusCode.CONVERGED and c.after_convergence is AfterConvergence.TRACK
+        if code is not StatusCode.SERVOING and not tracking:
+            return code, None
+        try:
+            _, J = frame.view.features(with_angle)
+        except DegenerateFeatureError:  # the model's finger line points at a camera
+            error, with_angle = np.delete(error, ANGLE_ROWS), False
+            _, J = frame.view.features(with_angle)
+        dt = c.control_period_s
+        return code, StereoImageTask(
+            error,
+            J,
+            with_angle,
+            alpha=c.alpha,
+            max_step_px=c.max_feature_speed_px_s * dt,
+            max_step_rad=c.max_angle_speed_rad_s * dt,
+            angle_weight_px_per_rad=c.angle_weight_px_per_rad,
+            lm_damping=c.lm_damping,
+        )
