@@ -169,7 +169,7 @@ def from_mapping(cls: type, data: dict[str, Any], where: str) -> Any:
         default = getattr(defaults, key)
         if isinstance(default, float) and isinstance(value, int) and not isinstance(value, bool):
             value = float(value)
-        if isinstance(default, enum.Enum) and isinstance(value, str):
+        if isinstance(default, enum.Enum):
             value = parse_choice(type(default), f"{where}.{key}", value)
         if type(value) is not type(default):
             raise InvalidConfigError(

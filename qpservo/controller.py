@@ -121,8 +121,7 @@ class Controller:
         q, qdot_measured = observation.joint_state(self.robot.spec.controlled_joints)
         self.robot.set_joint_positions(observation.joint_names, q)
         v_prev = self._v_prev if self._v_prev is not None else qdot_measured
-        joint_limits = (self.velocity_limit, AccelerationLimit(self.robot, v_prev), self.position_limit)
-        boxes = self._boxes(joint_limits[1])
+        joint_limits, boxes = self.joint_limits(v_prev)
         result, error = self._decide(observation, v_prev, joint_limits, boxes)
         a_max = self.robot.spec.acceleration_limits_rad_s2
         v = result.velocity_rad_s if result.velocity_rad_s is not None else brake_velocity(v_prev, a_max, self.dt_s)
@@ -173,28 +172,32 @@ class Controller:
         frame = Frame(error, target.with_angle, target.tolerance_px, target_s, self.view, v_prev, joint_limits, boxes)
         return self.law.command(frame), error
 
-    def _boxes(self, acceleration_limit: AccelerationLimit) -> dict[str, Box]:
-        """This frame's velocity, acceleration and braking-position boxes [rad/s]."""
-        v_max = self.robot.spec.velocity_limits_rad_s
-        configuration = self.robot.configuration
-        return {
+    def joint_limits(self, v_prev: np.ndarray) -> tuple[tuple[mink.Limit, ...], dict[str, Box]]:
+        """This frame's joint limits (velocity, acceleration around `v_prev`, braking position)
+        and their velocity boxes by name [rad/s], at the model's configuration."""
+        acceleration = AccelerationLimit(self.robot, v_prev)
+        v_max, configuration = self.robot.spec.velocity_limits_rad_s, self.robot.configuration
+        boxes = {
             "velocity": (-v_max, v_max),
-            "acceleration": acceleration_limit.velocity_bounds(configuration, self.dt_s),
+            "acceleration": acceleration.velocity_bounds(configuration, self.dt_s),
             "position": self.position_limit.velocity_bounds(configuration, self.dt_s),
         }
+        return (self.velocity_limit, acceleration, self.position_limit), boxes
 
     def joint_velocity_box(self) -> Box:
-        """The box the next command is clipped to, from the last command and the model's
+        """The box the next command is clipped to, from the last command at the model's
         configuration: the intersection of the velocity, acceleration and position boxes [rad/s]."""
-        v_prev = self._v_prev if self._v_prev is not None else np.zeros(len(self.robot.controlled_dofs))
-        return intersect_boxes(self._boxes(AccelerationLimit(self.robot, v_prev)).values())
+        return intersect_boxes(self.joint_limits(self._last_velocity())[1].values())
 
     # ---------------------------------------------------------------- commands
     def brake(self) -> Command:
         """A command slowing the last one toward zero at the acceleration limit, without a
         new observation (stale input); the next `step` continues from it."""
-        v_prev = self._v_prev if self._v_prev is not None else np.zeros(len(self.robot.controlled_dofs))
+        v_prev = self._last_velocity()
         a_max = self.robot.spec.acceleration_limits_rad_s2
         v = brake_velocity(v_prev, a_max, self.dt_s)
         self._v_prev = v
         return Command(self.robot.spec.controlled_joints, v, acceleration_command(v, v_prev, self.dt_s, a_max))
+
+    def _last_velocity(self) -> np.ndarray:
+        return self._v_prev if self._v_prev is not None else np.zeros(len(self.robot.controlled_dofs))

@@ -1,0 +1,46 @@
+"""Configuration choices: `ControlMode` and `AfterConvergence` parsed from their strings."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from qpservo.config import AfterConvergence, Config, ControllerConfig, ControlMode, load_config
+from qpservo.errors import InvalidConfigError
+
+
+def test_modes_are_parsed_from_their_strings() -> None:
+    assert ControllerConfig().mode is ControlMode.QP
+    assert ControllerConfig(mode="pbvs").mode is ControlMode.PBVS
+    assert ControllerConfig(after_convergence="track").after_convergence is AfterConvergence.TRACK
+
+
+def test_an_unknown_mode_lists_the_valid_choices() -> None:
+    with pytest.raises(InvalidConfigError, match=r"mode must be one of \['qp', 'pinv', 'pbvs'\], got 'ibvs'"):
+        ControllerConfig(mode="ibvs")
+    with pytest.raises(InvalidConfigError, match=r"after_convergence must be one of \['brake', 'track'\], got 3"):
+        ControllerConfig(after_convergence=3)
+
+
+def test_toml_values_stay_strings_and_round_trip_through_json(tmp_path: Path) -> None:
+    path = tmp_path / "pinv.toml"
+    path.write_text('[controller]\nmode = "pinv"\nafter_convergence = "track"\n')
+    config = load_config(path)
+    assert config.controller.mode is ControlMode.PINV
+    assert config.controller.after_convergence is AfterConvergence.TRACK
+    plain = json.loads(json.dumps(config.to_dict()))
+    assert plain["controller"]["mode"] == "pinv" and plain["controller"]["after_convergence"] == "track"
+    assert type(config.to_dict()["controller"]["mode"]) is str
+    assert Config().to_dict()["controller"]["mode"] == "qp"
+
+
+def test_a_bad_mode_in_a_file_names_the_file_and_the_choices(tmp_path: Path) -> None:
+    path = tmp_path / "bad.toml"
+    path.write_text('[controller]\nmode = "fast"\n')
+    with pytest.raises(InvalidConfigError, match=r"bad.toml: \[controller\].mode must be one of \['qp', 'pinv'"):
+        load_config(path)
+    path.write_text("[controller]\nmode = 1\n")
+    with pytest.raises(InvalidConfigError, match=r"\[controller\].mode must be one of \['qp', 'pinv', 'pbvs'\], got 1"):
+        load_config(path)

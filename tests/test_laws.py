@@ -1,0 +1,158 @@
+"""The control laws behind `ControlLaw`, each given a `Frame` built on a real model state
+(the Panda at a pose both cameras see), as the controller builds it."""
+
+from __future__ import annotations
+
+import mink
+import numpy as np
+import pytest
+
+from qpservo.config import AfterConvergence, ControllerConfig, ControlMode
+from qpservo.controller import Controller, make_law
+from qpservo.errors import InvalidInputError
+from qpservo.features import StereoView, model_stereo_features, pixel_error_norms
+from qpservo.laws.law import Frame
+from qpservo.laws.limited_ik import BuiltLimit, active_limits
+from qpservo.laws.pbvs import PBVSLaw
+from qpservo.laws.pinv import PinvLaw
+from qpservo.laws.qp import QPLaw
+from qpservo.robot import RobotModel
+from qpservo.status import StatusCode
+from qpservo.tasks import StereoImageTask
+from qpservo.triangulation import triangulate
+from qpservo_sim.kinematic import START_Q, KinematicWorld
+
+WORLD = KinematicWorld()
+CONFIG = ControllerConfig()
+DT_S = CONFIG.control_period_s
+Q_GOAL = START_Q + np.array([0.05, 0.04, -0.03, 0.05, 0.02, -0.04, 0.03])
+
+
+def model_at(q: np.ndarray) -> RobotModel:
+    robot = RobotModel(WORLD.spec)
+    robot.set_controlled_positions(q)
+    return robot
+
+
+def features_at(q: np.ndarray, with_angle: bool) -> np.ndarray:
+    return model_stereo_features(model_at(q), WORLD.cameras, with_angle)[0]
+
+
+def frame(robot: RobotModel, target_s: np.ndarray, with_angle: bool, v_prev: np.ndarray | None = None) -> Frame:
+    """This frame at `robot`'s configuration, measured as the model sees it."""
+    view = StereoView(robot, WORLD.cameras)
+    view.update()
+    error = view.features(with_angle)[0] - target_s
+    v_prev = np.zeros(7) if v_prev is None else v_prev
+    joint_limits, boxes = Controller(robot, WORLD.cameras, CONFIG).joint_limits(v_prev)
+    return Frame(error, with_angle, 0.5, target_s, view, v_prev, joint_limits, boxes)
+
+
+@pytest.mark.parametrize(
+    ("mode", "law", "solver", "bounded"),
+    [(ControlMode.QP, QPLaw, "osqp", True), (ControlMode.PINV, PinvLaw, "pinv", False),
+     (ControlMode.PBVS, PBVSLaw, "osqp", True)],
+)
+def test_each_mode_has_its_law(mode: ControlMode, law: type, solver: str, bounded: bool) -> None:
+    built = make_law(mode, model_at(START_Q), WORLD.cameras, CONFIG)
+    assert type(built) is law and built.solver == solver and built.bounded is bounded
+
+
+@pytest.mark.parametrize("with_angle", [False, True], ids=["point", "point+angle"])
+def test_pinv_law_is_the_papers_eq_8(with_angle: bool) -> None:
+    robot = model_at(START_Q)
+    law = PinvLaw(robot, CONFIG)
+    f = frame(robot, features_at(Q_GOAL, with_angle), with_angle)
+    result = law.command(f)
+    assert result.code is StatusCode.SERVOING and result.velocity_rad_s is not None and result.qp is None
+    # the error is small enough that no step limit applies: gain = alpha
+    assert np.max(pixel_error_norms(f.error, with_angle)) * CONFIG.alpha < CONFIG.max_feature_speed_px_s * DT_S
+    J = model_stereo_features(robot, WORLD.cameras, with_angle)[1][:, robot.controlled_dofs]
+    expected = -(CONFIG.alpha / DT_S) * np.linalg.pinv(J) @ f.error
+    assert np.allclose(result.velocity_rad_s, expected, rtol=1e-12, atol=1e-12)
+    assert np.linalg.norm(expected) > 0.01
+
+
+def test_pinv_law_limits_the_feature_step_on_large_errors() -> None:
+    robot = model_at(START_Q)
+    target_s = features_at(START_Q, False) + np.array([150.0, 0.0, 90.0, 0.0])
+    f = frame(robot, target_s, False)
+    v = PinvLaw(robot, CONFIG).command(f).velocity_rad_s
+    assert v is not None
+    J = model_stereo_features(robot, WORLD.cameras, False)[1][:, robot.controlled_dofs]
+    gain = CONFIG.max_feature_speed_px_s * DT_S / 150.0  # 10 px per frame on the worse camera
+    assert np.allclose(v, -(gain / DT_S) * np.linalg.pinv(J) @ f.error)
+
+
+def test_qp_law_moves_the_features_toward_the_target_inside_every_box() -> None:
+    robot = model_at(START_Q)
+    f = frame(robot, features_at(Q_GOAL, False), False)
+    result = QPLaw(robot, CONFIG).command(f)
+    v = result.velocity_rad_s
+    assert result.code is StatusCode.SERVOING and v is not None and result.solve_us > 0
+    for lo, hi in f.boxes.values():
+        assert np.all(v >= lo - 1e-4) and np.all(v <= hi + 1e-4)
+    J = model_stereo_features(robot, WORLD.cameras, False)[1][:, robot.controlled_dofs]
+    predicted = f.error + J @ v * DT_S
+    assert np.linalg.norm(predicted) < (1 - 0.5 * CONFIG.alpha) * np.linalg.norm(f.error)
+    assert result.qp is not None
+    task = result.qp.tasks[0]
+    assert isinstance(task, StereoImageTask) and np.array_equal(task.error, f.error)
+    assert [getattr(lim, "name", None) for lim in result.qp.limits][-2:] == ["fov", "separation"]
+
+
+def test_active_limits_are_read_from_the_boxes_and_rows_built_this_frame() -> None:
+    dt = 0.1
+    v = np.array([1.0, 0.5, -2.0])
+    boxes = {"velocity": (np.full(3, -2.0), np.full(3, 2.0)), "acceleration": (np.array([0.0, 0.0, -3.0]),
+                                                                               np.array([1.0, 1.0, 1.0]))}
+    dq = np.concatenate([v * dt, [0.0]])  # one more DoF, frozen
+    touching = BuiltLimit("fov", mink.Constraint(G=np.array([[1.0, 0, 0, 0]]), h=np.array([0.1])))
+    clear = BuiltLimit("separation", mink.Constraint(G=np.array([[0, 1.0, 0, 0]]), h=np.array([0.2])))
+    active = active_limits(v, dq, boxes, (touching, clear), ("j1", "j2", "j3"), dt)
+    assert active == ("velocity:j3", "acceleration:j1", "fov")
+
+
+def test_pbvs_triangulates_once_per_target_and_servos_the_model_tcp() -> None:
+    robot = model_at(START_Q)
+    law = PBVSLaw(robot, WORLD.cameras, CONFIG)
+    target_s = features_at(Q_GOAL, False)
+    result = law.command(frame(robot, target_s, False))
+    point = law.point_w
+    assert point is not None
+    assert np.array_equal(point, triangulate(robot, WORLD.cameras, target_s[:2], target_s[2:]))
+    goal = model_at(Q_GOAL)
+    # true cameras: the goal's TCP, up to the perspective of a mean of two fingertip pixels
+    assert np.linalg.norm(point - goal.site_position(goal.spec.tcp_site)) < 2e-3
+    # the TCP moves toward the point
+    v = result.velocity_rad_s
+    assert result.code is StatusCode.SERVOING and v is not None
+    tcp = robot.spec.tcp_site
+    J_tcp = robot.point_jacobian(tcp, robot.site_position(tcp))[0][:, robot.controlled_dofs]
+    assert (J_tcp @ v) @ (point - robot.site_position(tcp)) > 0
+    # later frames (the robot moved, the pixels moved) keep the first point
+    robot.set_controlled_positions(START_Q + 0.3 * (Q_GOAL - START_Q))
+    law.command(frame(robot, target_s + 20.0, False))
+    assert law.point_w is point
+    law.reset()
+    law.command(frame(robot, target_s + 20.0, False))
+    assert law.point_w is not None and np.linalg.norm(law.point_w - point) > 0.01
+
+
+def test_pbvs_refuses_angle_targets() -> None:
+    robot = model_at(START_Q)
+    with pytest.raises(InvalidInputError, match="points only"):
+        PBVSLaw(robot, WORLD.cameras, CONFIG).command(frame(robot, features_at(Q_GOAL, True), True))
+
+
+@pytest.mark.parametrize("after", list(AfterConvergence))
+def test_image_laws_brake_after_convergence_unless_tracking(after: AfterConvergence) -> None:
+    config = ControllerConfig(after_convergence=after, settle_frames=2)
+    robot = model_at(START_Q)
+    for law in (QPLaw(robot, config), PinvLaw(robot, config)):
+        target_s = features_at(START_Q, False) + 0.1  # within 0.5 px
+        results = [law.command(frame(robot, target_s, False)) for _ in range(2)]
+        assert [r.code for r in results] == [StatusCode.SERVOING, StatusCode.CONVERGED]
+        assert (results[1].velocity_rad_s is not None) is (after is AfterConvergence.TRACK)
+        law.reset()
+        assert law.command(frame(robot, target_s, False)).code is StatusCode.SERVOING
