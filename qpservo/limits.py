@@ -1,7 +1,8 @@
 """Joint and image limits mink lacks, as `mink.Limit`s on `dq = v dt`.
 
 mink's `VelocityLimit` is used as it is. Joint position and acceleration limits are
-written here as per-joint velocity boxes `lo <= v <= hi` on the controlled joints:
+written here as per-joint velocity boxes `lo <= v <= hi` on the controlled joints, whose
+QP rows on `dq = v dt` are `box_constraint` (the same rows as mink's velocity limit):
 
 * `AccelerationLimit`: `|v - v_prev| <= a_max dt`, built each frame with that frame's `v_prev`.
 * `PositionLimit`: the joint must be able to stop inside its range (less a margin)
@@ -36,6 +37,20 @@ from qpservo.features import CameraView
 from qpservo.robot import RobotModel
 
 
+def joint_box_rows(robot: RobotModel) -> np.ndarray:
+    """`G = [S; -S]` (2n, nv), `S` selecting the controlled joints' DoFs: every joint box's rows."""
+    n = len(robot.controlled_dofs)
+    S = np.zeros((n, robot.nv))
+    S[np.arange(n), robot.controlled_dofs] = 1.0
+    return np.vstack([S, -S])
+
+
+def box_constraint(rows: np.ndarray, box: tuple[np.ndarray, np.ndarray], dt: float) -> mink.Constraint:
+    """`lo <= v <= hi` on `dq = v dt` as `G dq <= h`: `G = rows` (`joint_box_rows`), `h = [hi dt; -lo dt]`."""
+    lo, hi = box
+    return mink.Constraint(G=rows, h=np.concatenate([hi * dt, -lo * dt]))
+
+
 class JointVelocityBoxLimit(mink.Limit, abc.ABC):
     """A limit of the form `lo <= v <= hi` on the controlled joints (velocities [rad/s])."""
 
@@ -43,17 +58,13 @@ class JointVelocityBoxLimit(mink.Limit, abc.ABC):
 
     def __init__(self, robot: RobotModel) -> None:
         self.robot = robot
-        n = len(robot.controlled_dofs)
-        self._P = np.zeros((n, robot.nv))
-        self._P[np.arange(n), robot.controlled_dofs] = 1.0
 
     @abc.abstractmethod
     def velocity_bounds(self, configuration: mink.Configuration, dt: float) -> tuple[np.ndarray, np.ndarray]:
         """(lo, hi) velocity bounds of the controlled joints at `configuration` [rad/s]."""
 
     def compute_qp_inequalities(self, configuration: mink.Configuration, dt: float) -> mink.Constraint:
-        lo, hi = self.velocity_bounds(configuration, dt)
-        return mink.Constraint(G=np.vstack([self._P, -self._P]), h=np.concatenate([hi * dt, -lo * dt]))
+        return box_constraint(joint_box_rows(self.robot), self.velocity_bounds(configuration, dt), dt)
 
 
 class AccelerationLimit(JointVelocityBoxLimit):

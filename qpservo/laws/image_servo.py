@@ -33,6 +33,7 @@ class ImageServo:
     def __init__(self, config: ControllerConfig) -> None:
         self.config = config
         self.progress = ProgressTracker.from_config(config)
+        self._cost = {w: image_task_cost(w, config.angle_weight_px_per_rad) for w in (False, True)}
 
     def reset(self) -> None:
         self.progress.reset()
@@ -44,7 +45,7 @@ class ImageServo:
         within = bool(np.all(pixel_error_norms(error, with_angle) <= frame.tolerance_px))
         if with_angle:
             within &= bool(np.all(np.abs(error[2::3]) <= math.radians(c.tolerance_angle_deg)))
-        weighted = float(np.linalg.norm(image_task_cost(with_angle, c.angle_weight_px_per_rad) * error))
+        weighted = float(np.linalg.norm(self._cost[with_angle] * error))
         code = self.progress.update(within, weighted)
         tracking = code is StatusCode.CONVERGED and c.after_convergence is AfterConvergence.TRACK
         if code is not StatusCode.SERVOING and not tracking:

@@ -1,15 +1,16 @@
 """`LimitedIK`: the QP the QP-based laws (QP, PBVS) solve each frame.
 
     min_dq  || W (J dq + gain e) ||^2 + posture + damping         (the law's task first)
-    s.t.    velocity, acceleration and braking-position limits,   (the frame's joint limits)
+    s.t.    velocity, acceleration and braking-position limits,   (the frame's joint boxes)
             field-of-view and fingertip-separation limits,        (the frame's model view)
             dq = 0 on joints the controller does not command,
 
 built with `mink.build_ik` and solved by the configured backend (`qp_backends`). When it
 is infeasible it is solved once more without the image limits (FOV_RELAXED); when that
 fails too the frame is QP_FAILED and the controller brakes. The posture task keeps the
-null space where the target started. The image limits' rows are built once per frame
-and kept: the active limits are read from them and from the frame's joint boxes.
+null space where the target started. Every row is built once per frame from data kept
+(the joint boxes the controller also clips to, the image limits' constraints): the
+active limits are read from them.
 """
 
 from __future__ import annotations
@@ -23,7 +24,7 @@ import numpy as np
 
 from qpservo.config import ControllerConfig
 from qpservo.laws.law import Frame, LawResult, QPInputs
-from qpservo.limits import FieldOfViewLimit, FingertipSeparationLimit
+from qpservo.limits import FieldOfViewLimit, FingertipSeparationLimit, box_constraint, joint_box_rows
 from qpservo.qp_backends import QPSolver
 from qpservo.robot import RobotModel
 from qpservo.shaping import Box
@@ -77,6 +78,7 @@ class LimitedIK:
         self.damping_task = mink.DampingTask(robot.model, cost=config.damping_cost)
         frozen = sorted(set(range(robot.nv)) - set(robot.controlled_dofs.tolist()))
         self.constraints: tuple[mink.Task, ...] = (mink.DofFreezingTask(robot.model, frozen),) if frozen else ()
+        self._box_rows = joint_box_rows(robot)
         self._posture_set = False
 
     def reset(self) -> None:
@@ -94,13 +96,15 @@ class LimitedIK:
             FieldOfViewLimit(frame.view.views, c.fov_margin_px, c.fov_gain),
             FingertipSeparationLimit(frame.view.views, c.min_fingertip_separation_ratio, c.fov_gain),
         )
+        joint_rows = tuple(BuiltLimit(name, box_constraint(self._box_rows, box, self.dt_s))
+                           for name, box in frame.boxes.items())
         rows = tuple(BuiltLimit(lim.name, lim.compute_qp_inequalities(configuration, self.dt_s))
                      for lim in image_limits)
         tasks = (task, self.posture_task, self.damping_task)
-        dq = self._solve(tasks, (*frame.joint_limits, *rows))
+        dq = self._solve(tasks, (*joint_rows, *rows))
         if dq is None:
             code = StatusCode.FOV_RELAXED
-            dq = self._solve(tasks, frame.joint_limits)
+            dq = self._solve(tasks, joint_rows)
         solve_us = (time.perf_counter() - t0) * 1e6
         inputs = QPInputs(tasks, (*frame.joint_limits, *image_limits), self.constraints)
         if dq is None:
