@@ -188,7 +188,7 @@ class ServiceConfig:
         status_rate_hz: status publications per second (and on every change).
         command_output: publish `velocity`, `acceleration` or `both` commands.
         joint_filter_frames: rolling average over this many joint states, lag-compensated
-            (`qpservo.joint_filter`; 1: none).
+            (`qpservo.service.joint_filter`; 1: none).
         track_target: follow the clicked target from frame to frame (moving cameras).
         grasp_settle_s: after a gripper action, the fingers must be still this long.
         grasp_timeout_s: a gripper action is done after this long in any case.

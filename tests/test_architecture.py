@@ -20,9 +20,11 @@ LINT_IMPORTS = Path(sys.executable).with_name("lint-imports")
 
 VIOLATIONS = {
     "the controller and service never import the sim or the clients":
-        ("qpservo/mission.py", "import qpservo_sim.world"),
+        ("qpservo/service/mission.py", "import qpservo_sim.world"),
     "the sim never imports the clients": ("sim/qpservo_sim/noise.py", "import qpservo_clients.client"),
-    "the controller core is transport-free": ("qpservo/features.py", "import zenoh"),
+    "the controller core is transport-free": ("qpservo/control/features.py", "import zenoh"),
+    "the controller core never imports perception or the service":
+        ("qpservo/control/shaping.py", "import qpservo.perception.image"),
     "the service core and the image pairing are transport-free": ("qpservo/service/pairing.py", "import zenoh"),
     "perception never imports the service": ("qpservo/perception/image.py", "import qpservo.service.pairing"),
 }

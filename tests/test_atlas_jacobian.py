@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from qpservo.camera import PinholeCamera
-from qpservo.features import model_stereo_features
+from qpservo.control.features import model_stereo_features
 from qpservo.geometry import wrap_line_angle
 from qpservo.robot import RobotModel, RobotSpec
 

@@ -9,11 +9,11 @@ import numpy as np
 import pytest
 
 from qpservo.config import ControllerConfig
-from qpservo.controller import Controller, ControllerStatus, StereoTarget
+from qpservo.control.controller import Controller, ControllerStatus, StereoTarget
+from qpservo.control.features import camera_features, pixel_error_norms, project_fingertips
+from qpservo.control.status import StatusCode
 from qpservo.errors import InvalidInputError, SolverError
-from qpservo.features import camera_features, pixel_error_norms, project_fingertips
 from qpservo.robot import RobotModel
-from qpservo.status import StatusCode
 from qpservo_sim.kinematic import START_Q, KinematicWorld
 
 RNG = np.random.default_rng(7)

@@ -14,7 +14,7 @@ from typing import Any
 import numpy as np
 import pytest
 
-from qpservo.triangulation import triangulate_world
+from qpservo.control.triangulation import triangulate_world
 from qpservo_clients.cli import main
 from qpservo_clients.evaluation import PAPER_SCENARIOS, check_trial
 from qpservo_clients.scripted import true_cameras

@@ -5,13 +5,13 @@ import numpy as np
 import pytest
 
 from qpservo.camera import PinholeCamera, look_at
-from qpservo.errors import InvalidInputError
-from qpservo.features import (
+from qpservo.control.features import (
     camera_features,
     model_stereo_features,
     project_fingertips,
     stereo_error,
 )
+from qpservo.errors import InvalidInputError
 from qpservo.geometry import wrap_line_angle
 from qpservo.robot import RobotModel, RobotSpec
 from qpservo_sim.kinematic import stereo_cameras

@@ -1,11 +1,11 @@
-"""The service's lag-compensated rolling average of joint states (`qpservo.joint_filter`)."""
+"""The service's lag-compensated rolling average of joint states (`qpservo.service.joint_filter`)."""
 
 from __future__ import annotations
 
 import numpy as np
 
-from qpservo.joint_filter import rolling_average
 from qpservo.messages import JointState
+from qpservo.service.joint_filter import rolling_average
 
 NAMES = ("a", "b")
 DT_S = 1.0 / 30.0

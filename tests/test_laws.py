@@ -8,18 +8,18 @@ import numpy as np
 import pytest
 
 from qpservo.config import AfterConvergence, ControllerConfig, ControlMode
-from qpservo.controller import Controller, make_law
+from qpservo.control.controller import Controller, make_law
+from qpservo.control.features import StereoView, model_stereo_features, pixel_error_norms
+from qpservo.control.laws.law import Frame
+from qpservo.control.laws.limited_ik import BuiltLimit, active_limits
+from qpservo.control.laws.pbvs import PBVSLaw
+from qpservo.control.laws.pinv import PinvLaw
+from qpservo.control.laws.qp import QPLaw
+from qpservo.control.status import StatusCode
+from qpservo.control.tasks import StereoImageTask
+from qpservo.control.triangulation import triangulate
 from qpservo.errors import InvalidInputError
-from qpservo.features import StereoView, model_stereo_features, pixel_error_norms
-from qpservo.laws.law import Frame
-from qpservo.laws.limited_ik import BuiltLimit, active_limits
-from qpservo.laws.pbvs import PBVSLaw
-from qpservo.laws.pinv import PinvLaw
-from qpservo.laws.qp import QPLaw
 from qpservo.robot import RobotModel
-from qpservo.status import StatusCode
-from qpservo.tasks import StereoImageTask
-from qpservo.triangulation import triangulate
 from qpservo_sim.kinematic import START_Q, KinematicWorld
 
 WORLD = KinematicWorld()

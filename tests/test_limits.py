@@ -8,10 +8,10 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from qpservo.config import ControllerConfig
-from qpservo.controller import Controller, Observation, StereoTarget
-from qpservo.features import project_fingertips
+from qpservo.control.controller import Controller, Observation, StereoTarget
+from qpservo.control.features import project_fingertips
+from qpservo.control.status import StatusCode
 from qpservo.robot import RobotModel
-from qpservo.status import StatusCode
 from qpservo_sim.kinematic import KinematicWorld, stereo_cameras
 
 WORLD = KinematicWorld()

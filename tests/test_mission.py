@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from qpservo.messages import TargetRequest
-from qpservo.mission import Mission
+from qpservo.service.mission import Mission
 
 SETTLE_S, TIMEOUT_S = 0.3, 3.0
 

@@ -11,8 +11,8 @@ import cv2
 import numpy as np
 import pytest
 
+from qpservo.control.features import camera_features
 from qpservo.errors import InvalidInputError
-from qpservo.features import camera_features
 from qpservo.perception.gripper import detect_gripper, feature_from_fingertips
 from qpservo.perception.overlay import RED, draw_stereo
 from qpservo.perception.target import TargetTracker

@@ -5,8 +5,8 @@ from __future__ import annotations
 import pytest
 
 from qpservo.config import ControllerConfig
-from qpservo.progress import ProgressTracker
-from qpservo.status import StatusCode
+from qpservo.control.progress import ProgressTracker
+from qpservo.control.status import StatusCode
 
 DT_S = 0.1
 

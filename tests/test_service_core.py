@@ -20,7 +20,7 @@ import pytest
 
 from qpservo.camera import PinholeCamera
 from qpservo.config import Config, load_config
-from qpservo.features import camera_features, project_fingertips
+from qpservo.control.features import camera_features, project_fingertips
 from qpservo.messages import Image, JointState, ServiceStatus
 from qpservo.perception.gripper import detector_params
 from qpservo.robot import RobotModel, RobotSpec

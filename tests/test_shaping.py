@@ -1,4 +1,4 @@
-"""Shaping (`qpservo.shaping`): braking, clipping to the joint velocity box, acceleration output."""
+"""Shaping (`qpservo.control.shaping`): braking, clipping to the joint velocity box, acceleration output."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ from hypothesis import given
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
-from qpservo.shaping import acceleration_command, brake_velocity, clip_to_box, intersect_boxes
+from qpservo.control.shaping import acceleration_command, brake_velocity, clip_to_box, intersect_boxes
 
 N = 7
 DT_S = 1.0 / 30.0

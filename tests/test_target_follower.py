@@ -13,7 +13,7 @@ import numpy as np
 from qpservo.perception.gripper import detect_gripper, detector_params
 from qpservo.robot import RobotModel, RobotSpec
 from qpservo.service.following import TRACK_CLEAN_SCORE
-from qpservo.target_follower import TargetFollower
+from qpservo.service.target_follower import TargetFollower
 from qpservo_sim.world import World
 
 DT_S = 1.0 / 30.0

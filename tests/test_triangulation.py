@@ -7,10 +7,10 @@ import numpy as np
 import pytest
 
 from qpservo.camera import PinholeCamera, look_at
+from qpservo.control.features import camera_pose_world
+from qpservo.control.triangulation import triangulate, triangulate_world
 from qpservo.errors import InvalidCameraError, InvalidInputError
-from qpservo.features import camera_pose_world
 from qpservo.robot import RobotModel, RobotSpec
-from qpservo.triangulation import triangulate, triangulate_world
 
 K = np.array([[600.0, 0.0, 319.5], [0.0, 600.0, 239.5], [0.0, 0.0, 1.0]])
 

@@ -36,7 +36,7 @@ from typing import Any
 
 import numpy as np
 
-from qpservo.features import wrap_line_angle
+from qpservo.control.features import wrap_line_angle
 from qpservo.messages import ServiceStatus
 from qpservo_clients.report import REACHED_STATES, per_camera_errors, write_report
 from qpservo_clients.scenarios import SCENARIOS, Scenario

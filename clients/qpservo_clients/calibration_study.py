@@ -28,8 +28,8 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from qpservo.camera import PinholeCamera
+from qpservo.control.triangulation import triangulate_world
 from qpservo.messages import ServiceStatus
-from qpservo.triangulation import triangulate_world
 from qpservo_clients.evaluation import JointLimits, run_trial
 from qpservo_clients.scenarios import Scenario, Step
 from qpservo_clients.scripted import true_cameras

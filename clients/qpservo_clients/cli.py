@@ -21,7 +21,7 @@ from qpservo.errors import QPServoError
 # subcommand -> module implementing it. Later issues add rows here.
 SUBCOMMANDS: dict[str, str] = {
     "router": "qpservo.router",
-    "serve": "qpservo.serve",
+    "serve": "qpservo.service.serve",
     "target": "qpservo_clients.verbs:TARGET",
     "gripper": "qpservo_clients.verbs:GRIPPER",
     "stop": "qpservo_clients.verbs:STOP",

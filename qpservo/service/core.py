@@ -20,19 +20,19 @@ import numpy as np
 
 from qpservo.camera import PinholeCamera
 from qpservo.config import Config
-from qpservo.controller import Command, Controller, Observation, StereoTarget
+from qpservo.control.controller import Command, Controller, Observation, StereoTarget
+from qpservo.control.status import StatusCode
 from qpservo.errors import InvalidInputError, QPServoError
-from qpservo.joint_filter import rolling_average
 from qpservo.messages import JointState, ServiceStatus, TargetRequest, decode_gripper, decode_target, decode_trigger
-from qpservo.mission import Mission, ServiceState, State
 from qpservo.perception.gripper import DetectorParams
 from qpservo.robot import RobotModel
 from qpservo.service.events import CONTROL_KEYS, Control, FramePair, Inputs, JointCommand, Outputs, Targets
 from qpservo.service.following import Followers
+from qpservo.service.joint_filter import rolling_average
+from qpservo.service.mission import Mission, ServiceState, State
 from qpservo.service.observing import FrameObserver
 from qpservo.service.reporting import FrameReport, StatusPacer, service_status
 from qpservo.service.staleness import images_stale, joint_state_stale
-from qpservo.status import StatusCode
 
 SIDES = ("left", "right")
 FINGER_STILL_M_S = 0.005

@@ -12,7 +12,7 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 
 from qpservo.camera import PinholeCamera
-from qpservo.controller import Command
+from qpservo.control.controller import Command
 from qpservo.messages import Image, JointState, ServiceStatus, TargetRequest
 
 CONTROL_KEYS = ("target", "gripper", "stop", "resume")

@@ -16,10 +16,10 @@ import numpy as np
 from qpservo.camera import PinholeCamera
 from qpservo.errors import InvalidInputError
 from qpservo.messages import JointState, TargetRequest
-from qpservo.mission import Mission
 from qpservo.perception.gripper import GripperDetection
 from qpservo.robot import RobotModel
-from qpservo.target_follower import TargetFollower
+from qpservo.service.mission import Mission
+from qpservo.service.target_follower import TargetFollower
 
 TRACK_CLEAN_SCORE = 0.88
 """A tracked target moves only on a clean match (NCC >= this; unoccluded ~0.98 on Atlas): the

@@ -11,13 +11,13 @@ from collections.abc import Sequence
 import numpy as np
 
 from qpservo.camera import PinholeCamera
-from qpservo.controller import Observation
+from qpservo.control.controller import Observation
 from qpservo.messages import JointState
-from qpservo.mission import Mission
 from qpservo.perception.gripper import DetectorParams
 from qpservo.perception.tracker import GripperTracker
 from qpservo.service.events import FramePair
 from qpservo.service.following import Followers
+from qpservo.service.mission import Mission
 
 
 class FrameObserver:

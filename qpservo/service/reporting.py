@@ -12,9 +12,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from qpservo.controller import ControllerStatus
+from qpservo.control.controller import ControllerStatus
 from qpservo.messages import QPStatus, ServiceStatus
-from qpservo.mission import Mission, ServiceState, State
+from qpservo.service.mission import Mission, ServiceState, State
 
 PixelPair = tuple[tuple[float, float], tuple[float, float]]
 

@@ -7,8 +7,8 @@ from __future__ import annotations
 import numpy as np
 
 from qpservo.camera import PinholeCamera, look_at
-from qpservo.controller import Command, Observation
-from qpservo.features import project_fingertips
+from qpservo.control.controller import Command, Observation
+from qpservo.control.features import project_fingertips
 from qpservo.robot import RobotModel, RobotSpec
 
 START_Q = np.array([0.0, -0.3, 0.0, -2.2, 0.0, 1.9, 0.785])

@@ -24,8 +24,8 @@ import mink
 import numpy as np
 
 from qpservo.config import ControllerConfig
-from qpservo.controller import Controller, Observation, StereoTarget
-from qpservo.qp_backends import QPSOLVERS_PREFIX, WARM_OSQP, available_solvers
+from qpservo.control.controller import Controller, Observation, StereoTarget
+from qpservo.control.qp_backends import QPSOLVERS_PREFIX, WARM_OSQP, available_solvers
 from qpservo.robot import RobotModel
 from qpservo_clients.bench.stats import summarize
 

@@ -7,8 +7,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from qpservo.control.status import StatusCode
 from qpservo.errors import InvalidInputError
-from qpservo.status import StatusCode
 
 
 @dataclass(frozen=True)

@@ -12,8 +12,8 @@ from __future__ import annotations
 import numpy as np
 
 from qpservo.config import ControllerConfig
-from qpservo.laws.image_servo import ImageServo
-from qpservo.laws.law import Frame, LawResult
+from qpservo.control.laws.image_servo import ImageServo
+from qpservo.control.laws.law import Frame, LawResult
 from qpservo.robot import RobotModel
 
 

@@ -20,8 +20,8 @@ from __future__ import annotations
 import mink
 import numpy as np
 
+from qpservo.control.features import features_per_camera, pixel_error_norms
 from qpservo.errors import InvalidInputError
-from qpservo.features import features_per_camera, pixel_error_norms
 from qpservo.robot import RobotModel
 
 

@@ -6,14 +6,14 @@ Each frame the controller
    (velocity, acceleration around the previous command, braking position);
 2. measures the stereo error `e = s - s*` from the fingertip pixels (undistorted) and
    computes the model's view of the fingertips;
-3. hands both to its control law (`qpservo.laws`, chosen by `ControlMode`): the
+3. hands both to its control law (`qpservo.control.laws`, chosen by `ControlMode`): the
    limited QP (`qp`), the paper's Eq. 8 (`pinv`) or the position-based baseline (`pbvs`);
-4. shapes the law's velocity into the command (`qpservo.shaping`): braking when the law
+4. shapes the law's velocity into the command (`qpservo.control.shaping`): braking when the law
    has none, clipping to the joint velocity box (always for bounded laws, and whenever
    not servoing), and the acceleration output.
 
 Nothing to servo (no target, a fingertip not found, no model view) brakes too; the law
-reports converged and unreachable (`qpservo.progress`), both then held until a new target.
+reports converged and unreachable (`qpservo.control.progress`), both then held until a new target.
 """
 
 from __future__ import annotations
@@ -25,17 +25,23 @@ import numpy as np
 
 from qpservo.camera import PinholeCamera
 from qpservo.config import ControllerConfig, ControlMode
-from qpservo.controller_io import Command, ControllerStatus, Observation, StereoTarget
+from qpservo.control.controller_io import Command, ControllerStatus, Observation, StereoTarget
+from qpservo.control.features import (
+    StereoView,
+    check_fingertips,
+    measured_stereo_features,
+    pixel_error_norms,
+    stereo_error,
+)
+from qpservo.control.laws.law import ControlLaw, Frame, LawResult, QPInputs
+from qpservo.control.laws.pbvs import PBVSLaw
+from qpservo.control.laws.pinv import PinvLaw
+from qpservo.control.laws.qp import QPLaw
+from qpservo.control.limits import AccelerationLimit, PositionLimit
+from qpservo.control.shaping import Box, acceleration_command, brake_velocity, clip_to_box, intersect_boxes
+from qpservo.control.status import StatusCode
 from qpservo.errors import DegenerateFeatureError, InvalidCameraError, InvalidInputError
-from qpservo.features import StereoView, check_fingertips, measured_stereo_features, pixel_error_norms, stereo_error
-from qpservo.laws.law import ControlLaw, Frame, LawResult, QPInputs
-from qpservo.laws.pbvs import PBVSLaw
-from qpservo.laws.pinv import PinvLaw
-from qpservo.laws.qp import QPLaw
-from qpservo.limits import AccelerationLimit, PositionLimit
 from qpservo.robot import RobotModel
-from qpservo.shaping import Box, acceleration_command, brake_velocity, clip_to_box, intersect_boxes
-from qpservo.status import StatusCode
 
 __all__ = ["Command", "Controller", "ControllerStatus", "Observation", "StereoTarget", "make_law"]
 

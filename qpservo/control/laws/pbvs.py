@@ -12,14 +12,14 @@ import numpy as np
 
 from qpservo.camera import PinholeCamera
 from qpservo.config import ControllerConfig
+from qpservo.control.laws.law import Frame, LawResult
+from qpservo.control.laws.limited_ik import LimitedIK
+from qpservo.control.progress import ProgressTracker
+from qpservo.control.status import StatusCode
+from qpservo.control.tasks import TcpPositionTask, step_limited_gain
+from qpservo.control.triangulation import triangulate
 from qpservo.errors import InvalidInputError
-from qpservo.laws.law import Frame, LawResult
-from qpservo.laws.limited_ik import LimitedIK
-from qpservo.progress import ProgressTracker
 from qpservo.robot import RobotModel
-from qpservo.status import StatusCode
-from qpservo.tasks import TcpPositionTask, step_limited_gain
-from qpservo.triangulation import triangulate
 
 
 class PBVSLaw:

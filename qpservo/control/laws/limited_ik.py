@@ -23,12 +23,12 @@ import mink
 import numpy as np
 
 from qpservo.config import ControllerConfig
-from qpservo.laws.law import Frame, LawResult, QPInputs
-from qpservo.limits import FieldOfViewLimit, FingertipSeparationLimit, box_constraint, joint_box_rows
-from qpservo.qp_backends import QPSolver
+from qpservo.control.laws.law import Frame, LawResult, QPInputs
+from qpservo.control.limits import FieldOfViewLimit, FingertipSeparationLimit, box_constraint, joint_box_rows
+from qpservo.control.qp_backends import QPSolver
+from qpservo.control.shaping import Box
+from qpservo.control.status import StatusCode
 from qpservo.robot import RobotModel
-from qpservo.shaping import Box
-from qpservo.status import StatusCode
 
 ACTIVE_TOL = 1e-6
 """A bound within this of the solution counts as active [rad/s]."""

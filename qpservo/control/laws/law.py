@@ -16,9 +16,9 @@ from typing import Protocol
 import mink
 import numpy as np
 
-from qpservo.features import StereoView
-from qpservo.shaping import Box
-from qpservo.status import StatusCode
+from qpservo.control.features import StereoView
+from qpservo.control.shaping import Box
+from qpservo.control.status import StatusCode
 
 
 @dataclass(frozen=True)
@@ -75,7 +75,7 @@ class LawResult:
 
 
 class ControlLaw(Protocol):
-    """A control law (`qpservo.laws`); the controller picks one by `ControlMode`."""
+    """A control law (`qpservo.control.laws`); the controller picks one by `ControlMode`."""
 
     @property
     def solver(self) -> str:

@@ -14,7 +14,7 @@ from __future__ import annotations
 import math
 
 from qpservo.config import ControllerConfig
-from qpservo.status import StatusCode
+from qpservo.control.status import StatusCode
 
 
 class ProgressTracker:

@@ -33,7 +33,7 @@ from collections.abc import Sequence
 import mink
 import numpy as np
 
-from qpservo.features import CameraView
+from qpservo.control.features import CameraView
 from qpservo.robot import RobotModel
 
 

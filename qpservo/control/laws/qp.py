@@ -9,9 +9,9 @@ the command `v = dq / dt` is clipped to the joint velocity box by the controller
 from __future__ import annotations
 
 from qpservo.config import ControllerConfig
-from qpservo.laws.image_servo import ImageServo
-from qpservo.laws.law import Frame, LawResult
-from qpservo.laws.limited_ik import LimitedIK
+from qpservo.control.laws.image_servo import ImageServo
+from qpservo.control.laws.law import Frame, LawResult
+from qpservo.control.laws.limited_ik import LimitedIK
 from qpservo.robot import RobotModel
 
 

@@ -16,12 +16,12 @@ import math
 import numpy as np
 
 from qpservo.config import AfterConvergence, ControllerConfig
+from qpservo.control.features import pixel_error_norms
+from qpservo.control.laws.law import Frame
+from qpservo.control.progress import ProgressTracker
+from qpservo.control.status import StatusCode
+from qpservo.control.tasks import StereoImageTask, image_task_cost
 from qpservo.errors import DegenerateFeatureError
-from qpservo.features import pixel_error_norms
-from qpservo.laws.law import Frame
-from qpservo.progress import ProgressTracker
-from qpservo.status import StatusCode
-from qpservo.tasks import StereoImageTask, image_task_cost
 
 ANGLE_ROWS = [2, 5]
 """Rows of the angle features in a 6-D stereo error."""

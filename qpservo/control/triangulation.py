@@ -18,8 +18,8 @@ import cv2
 import numpy as np
 
 from qpservo.camera import PinholeCamera
+from qpservo.control.features import camera_pose_world
 from qpservo.errors import InvalidCameraError, InvalidInputError
-from qpservo.features import camera_pose_world
 from qpservo.robot import WORLD_FRAME, RobotModel
 
 Pose = tuple[np.ndarray, np.ndarray]

@@ -20,8 +20,8 @@ from collections.abc import Sequence
 import numpy as np
 
 from qpservo.camera import PinholeCamera
+from qpservo.control.features import camera_pose_world
 from qpservo.errors import InvalidCameraError, InvalidInputError
-from qpservo.features import camera_pose_world
 from qpservo.perception.gripper import GripperDetection
 from qpservo.perception.target import TargetObservation, TargetTracker
 from qpservo.robot import RobotModel
