@@ -149,6 +149,10 @@ def decode_target(payload: bytes, image_sizes: Sequence[tuple[int, int]], defaul
 
 
 def encode_target(request: TargetRequest) -> bytes:
+    return encode(_target_dict(request))
+
+
+def _target_dict(request: TargetRequest) -> dict[str, Any]:
     message: dict[str, Any] = {
         "id": request.id,
         "left": list(request.left_px),
@@ -159,7 +163,43 @@ def encode_target(request: TargetRequest) -> bytes:
     }
     if request.angle_deg is not None:
         message["angle_deg"] = request.angle_deg
-    return encode(message)
+    return message
+
+
+@dataclass(frozen=True)
+class QueueReply:
+    """The `{ns}/queue` reply: the service's own view of its targets. `active` is the target
+    the status's `target_id` names (servoed, or the last one reached while holding or
+    grasping), `queue` those behind it in order."""
+
+    active: TargetRequest | None
+    queue: tuple[TargetRequest, ...]
+
+    def encode(self) -> bytes:
+        """`{"active": TARGET|null, "queue": [TARGET, ...]}`, each TARGET as `encode_target`."""
+        return encode({"active": _target_dict(self.active) if self.active is not None else None,
+                       "queue": [_target_dict(t) for t in self.queue]})
+
+    @classmethod
+    def decode(cls, payload: bytes, image_sizes: Sequence[tuple[int, int]] | None = None) -> QueueReply:
+        """Parse and check a reply, each target as the service checks one (`decode_target`
+        against the (width, height) of the left and right images; default: any size)."""
+        sizes = image_sizes or [(MAX_IMAGE_SIDE_PX, MAX_IMAGE_SIDE_PX)] * 2
+        message = decode_json(payload)
+        active, queue = message.get("active"), message.get("queue")
+        if not (active is None or isinstance(active, dict)) or not isinstance(queue, list):
+            raise InvalidInputError('a queue reply must be {"active": TARGET|null, "queue": [TARGET, ...]}, '
+                                    f"got {message!r:.80}")
+        if not all(isinstance(t, dict) and isinstance(t.get("id"), str) for t in [*queue, active] if t is not None):
+            raise InvalidInputError("every target of a queue reply must be an object with an id")
+
+        def target(t: dict[str, Any]) -> TargetRequest:
+            return decode_target(encode(t), sizes, default_id=t["id"])
+
+        return cls(target(active) if active is not None else None, tuple(target(t) for t in queue))
+
+    def by_id(self) -> dict[str, TargetRequest]:
+        return {t.id: t for t in (self.active, *self.queue) if t is not None}
 
 
 def decode_gripper(payload: bytes) -> str:

@@ -17,6 +17,7 @@ from qpservo.messages import decode_target, encode, encode_target
 from qpservo.robot import RobotSpec
 from qpservo.service.node import ServoNode
 from qpservo.transport import make_config
+from qpservo_clients.client import ServoClient
 from qpservo_sim.kinematic import stereo_cameras
 
 NAME = "nodetest"
@@ -101,3 +102,17 @@ def test_a_bad_target_gets_an_error_and_leaves_the_queue(node: ServoNode, zenoh_
     assert [e["key"] for e in errors] == [f"{NS}/target"] and "outside" in errors[0]["reason"]
     listing = _queue(zenoh_session)
     assert (listing["active"]["id"], [t["id"] for t in listing["queue"]]) == ("a", ["b"])
+
+
+def test_servo_client_reads_the_queue_as_typed_targets(node: ServoNode, router_endpoint: str) -> None:
+    with ServoClient(name=NAME, connect=[router_endpoint]) as client:
+        deadline = time.monotonic() + 5.0
+        while node.core.controller is None and time.monotonic() < deadline:
+            time.sleep(0.02)
+        client.send_target((320.0, 250.0), (300.0, 250.0), target_id="a", on_arrival="close")
+        client.send_target((330.0, 240.0), (310.0, 240.0), angle_deg=20.0, mode="queue", target_id="b")
+        while len(client.queue().queue) < 1 and time.monotonic() < deadline:
+            time.sleep(0.02)
+        reply = client.queue()
+    assert reply.active is not None and (reply.active.id, reply.active.on_arrival) == ("a", "close")
+    assert [(t.id, t.angle_deg, t.left_px) for t in reply.queue] == [("b", 20.0, (330.0, 240.0))]

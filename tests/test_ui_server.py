@@ -18,7 +18,7 @@ import pytest
 import zenoh
 
 from qpservo.camera import PinholeCamera, look_at
-from qpservo.messages import ServiceStatus, TargetRequest, encode, encode_target, image_attachment
+from qpservo.messages import QueueReply, ServiceStatus, TargetRequest, encode, image_attachment
 from qpservo.transport import make_config
 from qpservo_clients.launch import Stack
 from qpservo_clients.ui.app import UIApp
@@ -219,8 +219,7 @@ def queue_target(target_id: str, angle_deg: float | None = None) -> TargetReques
 
 def queue_reply(*targets: TargetRequest) -> bytes:
     """What a service answers on `{ns}/queue`: the active target, then the queue."""
-    items = [json.loads(encode_target(t)) for t in targets]
-    return encode({"active": items[0] if items else None, "queue": items[1:]})
+    return QueueReply(targets[0] if targets else None, targets[1:]).encode()
 
 
 def wait_for(predicate: Any, what: str, timeout_s: float = 5.0) -> None:

@@ -2,16 +2,15 @@
 
 from __future__ import annotations
 
-import json
 import threading
 import time
 
 import pytest
 
 from qpservo.errors import InvalidInputError
-from qpservo.messages import ServiceStatus, TargetRequest, encode, encode_target
+from qpservo.messages import QueueReply, ServiceStatus, TargetRequest
 from qpservo_clients.ui.hub import Hub
-from qpservo_clients.ui.targets import decode_queue_reply, describe, page_listing
+from qpservo_clients.ui.targets import describe, page_listing
 
 
 def test_a_slow_reader_gets_only_the_newest_frame_but_every_event() -> None:
@@ -47,15 +46,14 @@ def target(target_id: str, angle_deg: float | None = None) -> TargetRequest:
 
 def reply(active: TargetRequest | None, *queue: TargetRequest) -> bytes:
     """A `{ns}/queue` reply as the service writes it (each target by `encode_target`)."""
-    return encode({"active": json.loads(encode_target(active)) if active else None,
-                   "queue": [json.loads(encode_target(t)) for t in queue]})
+    return QueueReply(active, queue).encode()
 
 
 SIZES = [(320, 240), (320, 240)]
 
 
 def test_the_listing_is_the_status_ids_in_order_with_the_services_details() -> None:
-    known = decode_queue_reply(reply(target("a"), target("b", 45.0), target("c")), SIZES)
+    known = QueueReply.decode(reply(target("a"), target("b", 45.0), target("c")), SIZES).by_id()
     assert known["b"] == target("b", 45.0)
     status = ServiceStatus(stamp=1.0, state="servoing", target_id="a", queue_ids=("c", "b"))
     listing = page_listing(status, known)
@@ -80,4 +78,4 @@ def test_without_details_the_ids_are_listed_alone() -> None:
 ])
 def test_a_bad_queue_reply_is_refused_with_a_reason(payload: bytes, reason: str) -> None:
     with pytest.raises(InvalidInputError, match=reason):
-        decode_queue_reply(payload, SIZES)
+        QueueReply.decode(payload, SIZES)

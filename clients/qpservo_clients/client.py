@@ -27,6 +27,7 @@ from qpservo.errors import InvalidInputError, QPServoError
 from qpservo.messages import (
     GRIPPER_ACTIONS,
     TARGET_MODES,
+    QueueReply,
     ServiceStatus,
     TargetRequest,
     encode_gripper,
@@ -101,6 +102,13 @@ class ServoClient:
 
     def resume(self) -> None:
         self.session.put(f"{self.ns}/resume", encode_trigger(time.time()), encoding=JSON)
+
+    def queue(self, timeout_s: float = 2.0) -> QueueReply:
+        """The service's active target and its queue (the `{ns}/queue` queryable)."""
+        for reply in self.session.get(f"{self.ns}/queue", timeout=timeout_s):
+            if reply.ok is not None:
+                return QueueReply.decode(reply.ok.payload.to_bytes())
+        raise ServoTimeoutError(f"no service answered {self.ns}/queue within {timeout_s} s")
 
     def config(self, timeout_s: float = 2.0) -> dict[str, Any]:
         """The service's active configuration (the `{ns}/config` queryable)."""

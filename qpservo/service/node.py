@@ -25,7 +25,7 @@ from __future__ import annotations
 
 import threading
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable
 from typing import Any
 
 import zenoh
@@ -33,7 +33,7 @@ import zenoh
 from qpservo.config import Config
 from qpservo.errors import InvalidInputError
 from qpservo.messages import (
-    TargetRequest,
+    QueueReply,
     decode_camera_info,
     decode_image,
     decode_joint_state,
@@ -41,7 +41,6 @@ from qpservo.messages import (
     encode_error,
     encode_gripper,
     encode_joint_command,
-    encode_target,
 )
 from qpservo.perception.gripper import detector_params
 from qpservo.robot import RobotModel, RobotSpec
@@ -52,13 +51,6 @@ from qpservo.transport import namespace
 
 JSON = zenoh.Encoding.APPLICATION_JSON
 Callback = Callable[[zenoh.Sample], None]
-
-
-def queue_reply(active: TargetRequest | None, queue: Sequence[TargetRequest]) -> bytes:
-    """The `{ns}/queue` reply (see the module docstring)."""
-    listed = b", ".join(encode_target(r) for r in queue)
-    first = encode_target(active) if active is not None else b"null"
-    return b'{"active": ' + first + b', "queue": [' + listed + b"]}"
 
 
 class ServoNode:
@@ -72,7 +64,7 @@ class ServoNode:
         self.core = ServoCore(robot, config, detector_params(spec.extra.get("perception")), time.monotonic)
         self.inbox = Inbox()
         self._queue_lock = threading.Lock()
-        self._queue_reply = queue_reply(None, ())
+        self._queue_reply = QueueReply(None, ()).encode()
         out = config.service.command_output
         self._command_pubs = {
             field_name: session.declare_publisher(f"{ns}/command/joint_{field_name}", encoding=JSON,
@@ -171,7 +163,7 @@ class ServoNode:
         if out.command is not None:
             self._publish_command(out.command)
         if out.targets is not None:
-            reply = queue_reply(out.targets.active, out.targets.queue)
+            reply = QueueReply(out.targets.active, tuple(out.targets.queue)).encode()
             with self._queue_lock:
                 self._queue_reply = reply
 

@@ -17,7 +17,7 @@ from typing import Any
 import zenoh
 
 from qpservo.errors import InvalidInputError
-from qpservo.messages import MAX_IMAGE_SIDE_PX, ServiceStatus, TargetRequest, decode_json, decode_target, encode
+from qpservo.messages import MAX_IMAGE_SIDE_PX, QueueReply, ServiceStatus, TargetRequest
 from qpservo_clients.ui.hub import Hub
 
 QUEUE_QUERY_TIMEOUT_S = 1.0
@@ -37,21 +37,6 @@ def describe(request: TargetRequest) -> dict[str, Any]:
         "on_arrival": request.on_arrival,
         "tolerance_px": request.tolerance_px,
     }
-
-
-def decode_queue_reply(payload: bytes, image_sizes: ImageSizes) -> dict[str, TargetRequest]:
-    """The targets of a `{ns}/queue` reply by id, each checked as the service checks a target
-    (`decode_target` against the (width, height) of the left and right images)."""
-    message = decode_json(payload)
-    active, queue = message.get("active"), message.get("queue")
-    if not (active is None or isinstance(active, dict)) or not isinstance(queue, list):
-        raise InvalidInputError('a queue reply must be {"active": TARGET|null, "queue": [TARGET, ...]}, '
-                                f"got {message!r:.80}")
-    targets = [t for t in (active, *queue) if t is not None]
-    if not all(isinstance(t, dict) and isinstance(t.get("id"), str) for t in targets):
-        raise InvalidInputError("every target of a queue reply must be an object with an id")
-    requests = [decode_target(encode(t), image_sizes, default_id=t["id"]) for t in targets]
-    return {r.id: r for r in requests}
 
 
 def page_listing(status: ServiceStatus | None, known: dict[str, TargetRequest]) -> dict[str, Any]:
@@ -143,7 +128,7 @@ class ServiceQueue:
         try:
             for reply in self.session.get(key, timeout=QUEUE_QUERY_TIMEOUT_S):
                 if reply.ok is not None:
-                    return decode_queue_reply(reply.ok.payload.to_bytes(), sizes)
+                    return QueueReply.decode(reply.ok.payload.to_bytes(), sizes).by_id()
         except InvalidInputError as exc:
             self.hub.log("rejected", {"stamp": time.time(), "key": key, "reason": str(exc), "source": "ui"})
         except zenoh.ZError:  # the session is closing
