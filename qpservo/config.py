@@ -192,7 +192,6 @@ class ServiceConfig:
         track_target: follow the clicked target from frame to frame (moving cameras).
         grasp_settle_s: after a gripper action, the fingers must be still this long.
         grasp_timeout_s: a gripper action is done after this long in any case.
-        camera_info_timeout_s: how long to wait for the camera info at start.
     """
 
     stale_timeout_s: float = 0.2
@@ -202,12 +201,11 @@ class ServiceConfig:
     track_target: bool = False
     grasp_settle_s: float = 0.3
     grasp_timeout_s: float = 3.0
-    camera_info_timeout_s: float = 30.0
 
     def __post_init__(self) -> None:
         if self.command_output not in COMMAND_OUTPUTS:
             raise InvalidConfigError(f"command_output must be one of {COMMAND_OUTPUTS}, got {self.command_output!r}")
-        for name in ("stale_timeout_s", "status_rate_hz", "grasp_settle_s", "grasp_timeout_s", "camera_info_timeout_s"):
+        for name in ("stale_timeout_s", "status_rate_hz", "grasp_settle_s", "grasp_timeout_s"):
             _check_range(self, name, 0.0, math.inf, low_open=True)
         if not 1 <= self.joint_filter_frames <= 100:
             raise InvalidConfigError(f"joint_filter_frames must be in [1, 100], got {self.joint_filter_frames}")
