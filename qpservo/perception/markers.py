@@ -16,6 +16,7 @@ would be biased).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import cv2
@@ -98,7 +99,7 @@ def fit_outer_arc(blob: MarkerBlob, towards_px: np.ndarray) -> tuple[np.ndarray,
     (x - centroid) . n < 0, n the unit vector towards the other fingertip.
     """
     n = np.asarray(towards_px, float) - blob.centre_px
-    norm = float(np.linalg.norm(n))
+    norm = math.hypot(n[0], n[1])
     if norm < 1e-9:
         return None
     outline = blob.outline_px()
@@ -106,13 +107,33 @@ def fit_outer_arc(blob: MarkerBlob, towards_px: np.ndarray) -> tuple[np.ndarray,
     pts = outline[s < 0.0]
     if len(pts) < 6:
         return None
-    A = np.column_stack([2.0 * pts, np.ones(len(pts))])
-    sol = np.linalg.lstsq(A, (pts**2).sum(axis=1), rcond=None)[0]
-    centre = sol[:2]
-    r2 = float(sol[2] + centre @ centre)
-    if not r2 > 0.0 or np.linalg.norm(centre - blob.centre_px) > blob.radius_px:
+    circle = kasa_circle(pts)
+    if circle is None or math.dist(circle[0], blob.centre_px) > blob.radius_px:
         return None
-    return centre, float(np.sqrt(r2))
+    return circle
+
+
+def kasa_circle(pts: np.ndarray) -> tuple[np.ndarray, float] | None:
+    """The least-squares circle |x|^2 = 2 c . x + (r^2 - |c|^2) through points `pts` (N, 2)
+    (Kasa), solved about their mean m (the same least-squares problem, well conditioned):
+    with y = x - m, S = sum y y^T and t = sum |y|^2 y,
+
+        c = m + S^-1 t / 2,    r^2 = sum |y|^2 / N + |c - m|^2.
+
+    None when the points are collinear (S singular) or r^2 <= 0."""
+    m = pts.mean(axis=0)
+    y = pts - m
+    yy = (y * y).sum(axis=1)
+    sxx, sxy, syy = float(y[:, 0] @ y[:, 0]), float(y[:, 0] @ y[:, 1]), float(y[:, 1] @ y[:, 1])
+    tx, ty = float(yy @ y[:, 0]), float(yy @ y[:, 1])
+    det = sxx * syy - sxy * sxy
+    if not det > 1e-12 * max(sxx * syy, 1e-300):
+        return None
+    cx, cy = 0.5 * (syy * tx - sxy * ty) / det, 0.5 * (sxx * ty - sxy * tx) / det
+    r2 = float(yy.mean()) + cx * cx + cy * cy
+    if not r2 > 0.0:
+        return None
+    return np.array([m[0] + cx, m[1] + cy]), math.sqrt(r2)
 
 
 def threshold_for(image: np.ndarray, params: MarkerParams) -> int:
@@ -196,58 +217,72 @@ def _blobs_of(
     return out
 
 
+_SQUARE_3 = np.ones((3, 3), np.uint8)
+_SQUARE_5 = np.ones((5, 5), np.uint8)
+
+
 def measure_blob(
     image: np.ndarray, u: float, v: float, radius_px: float, params: MarkerParams
 ) -> MarkerBlob | None:
-    """Measure the blob near pixel (u, v); None if it is cut off, too small or too faint."""
+    """Measure the blob near pixel (u, v); None if it is cut off, too small or too faint.
+
+    A few dozen small-array operations per blob, so each is the cheapest exact one: the
+    border median by a sort, the blob's label by a bincount, the 2x2 covariance's
+    eigenvalues in closed form, means by `cv2.mean` over a mask.
+    """
     H, W = image.shape[:2]
-    half = int(np.ceil(2.0 * max(radius_px, params.min_radius_px) + 3))
+    half = math.ceil(2.0 * max(radius_px, params.min_radius_px) + 3)
     ui, vi = round(u), round(v)
     u0, v0 = max(ui - half, 0), max(vi - half, 0)
     u1, v1 = min(ui + half + 1, W), min(vi + half + 1, H)
-    crop = np.ascontiguousarray(image[v0:v1, u0:u1])
+    crop = image[v0:v1, u0:u1]
     if crop.shape[0] < 5 or crop.shape[1] < 5:
         return None
     resp = marker_response(crop).astype(np.float32)
-    border = np.concatenate([resp[0], resp[-1], resp[1:-1, 0], resp[1:-1, -1]])
-    bg = float(np.median(border))
+    border = np.sort(np.concatenate([resp[0], resp[-1], resp[1:-1, 0], resp[1:-1, -1]]))
+    bg = 0.5 * (float(border[(len(border) - 1) // 2]) + float(border[len(border) // 2]))  # the median
     cu, cv_ = min(max(ui - u0, 0), crop.shape[1] - 1), min(max(vi - v0, 0), crop.shape[0] - 1)
     # the peak near the coarse centre, not a neighbour's
     r0 = max(1, round(radius_px))
-    near = resp[max(cv_ - r0, 0) : cv_ + r0 + 1, max(cu - r0, 0) : cu + r0 + 1]
-    peak = float(near.max())
+    near = (slice(max(cv_ - r0, 0), cv_ + r0 + 1), slice(max(cu - r0, 0), cu + r0 + 1))
+    peak = float(resp[near].max())
     if peak < threshold_for(image, params) or peak - bg < params.min_contrast:
         return None
-    mask = (resp > bg + 0.5 * (peak - bg)).astype(np.uint8)
-    _n, labels, stats, _ = cv2.connectedComponentsWithStats(mask, connectivity=8)
-    sub = labels[max(cv_ - r0, 0) : cv_ + r0 + 1, max(cu - r0, 0) : cu + r0 + 1]
-    ids, counts = np.unique(sub[sub > 0], return_counts=True)
-    if ids.size == 0:
+    level = bg + 0.5 * (peak - bg)
+    _n, labels, stats, _ = cv2.connectedComponentsWithStats((resp > level).view(np.uint8), connectivity=8)
+    counts = np.bincount(labels[near].ravel())
+    counts[0] = 0  # the background
+    if counts.max() == 0:
         return None
-    lab = int(ids[np.argmax(counts)])
+    lab = int(np.argmax(counts))
     x, y, w, h, area = (int(c) for c in stats[lab])
     if x == 0 or y == 0 or x + w == crop.shape[1] or y + h == crop.shape[0]:
         return None  # touches the window (too big) or the image border (cut off)
-    radius = float(np.sqrt(area / np.pi))
+    radius = math.sqrt(area / math.pi)
     if not params.min_radius_px <= radius <= params.max_radius_px:
         return None
-    blob = (labels == lab).astype(np.uint8)
-    m = cv2.moments(blob, binaryImage=True)
-    cov = np.array([[m["mu20"], m["mu11"]], [m["mu11"], m["mu02"]]]) / m["m00"]
-    lo, hi = np.linalg.eigvalsh(cov)
-    elongation = float(np.sqrt(max(lo, 0.0) / hi)) if hi > 0 else 0.0
-    support = cv2.dilate(blob, np.ones((3, 3), np.uint8))
+    blob = (labels == lab).view(np.uint8)
+    elongation = _elongation(cv2.moments(blob, binaryImage=True))
+    support = cv2.dilate(blob, _SQUARE_3)
     wgt = np.clip((resp - bg) / (peak - bg), 0.0, 1.0) * support
     mw = cv2.moments(wgt)
     cu_f, cv_f = mw["m10"] / mw["m00"] + u0, mw["m01"] / mw["m00"] + v0
     lum = luminance(crop)
-    on = blob > 0
-    blob_lum = float(lum[on].mean())
-    ys, xs = np.ogrid[0 : crop.shape[0], 0 : crop.shape[1]]
-    ring = cv2.dilate(blob, np.ones((5, 5), np.uint8)) == 0
-    ring &= (xs + u0 - cu_f) ** 2 + (ys + v0 - cv_f) ** 2 <= (2.5 * radius + 1.5) ** 2
-    dark = float(np.mean(lum[ring] < params.dark_ratio * blob_lum)) if ring.any() else 0.0
-    contrast = float(resp[on].mean()) - bg
-    level = bg + 0.5 * (peak - bg)
+    blob_lum = cv2.mean(lum, blob)[0]
+    dx2 = (np.arange(crop.shape[1]) + u0 - cu_f) ** 2
+    dy2 = (np.arange(crop.shape[0]) + v0 - cv_f) ** 2
+    ring = (cv2.dilate(blob, _SQUARE_5) == 0) & (dx2[None, :] + dy2[:, None] <= (2.5 * radius + 1.5) ** 2)
+    n_ring = np.count_nonzero(ring)
+    dark = np.count_nonzero(ring & (lum < params.dark_ratio * blob_lum)) / n_ring if n_ring else 0.0
+    contrast = cv2.mean(resp, blob)[0] - bg
     return MarkerBlob(np.array([cu_f, cv_f]), radius, elongation, contrast, dark, float(area),
                       resp * support, level, (u0, v0))
+
+
+def _elongation(m: dict[str, float]) -> float:
+    """sqrt(l_min / l_max) of the second central moments `m` (cv2.moments), with the
+    eigenvalues of [[a, b], [b, c]] in closed form: (a + c) / 2 -+ sqrt(((a - c) / 2)^2 + b^2)."""
+    a, b, c = m["mu20"] / m["m00"], m["mu11"] / m["m00"], m["mu02"] / m["m00"]
+    spread = math.hypot(0.5 * (a - c), b)
+    lo, hi = 0.5 * (a + c) - spread, 0.5 * (a + c) + spread
+    return math.sqrt(max(lo, 0.0) / hi) if hi > 0 else 0.0

@@ -99,7 +99,7 @@ class TargetTracker:
         self.half_size_px, self.search_radius_px, self.min_score = h, int(search_radius_px), min_score
         self.clean_score = clean_score
         self.blur_sigma_px = float(blur_sigma_px)
-        self.template = self._smoothed(luminance(image), ui - h, vi - h, ui + h + 1, vi + h + 1)
+        self.template = self._smoothed(image, ui - h, vi - h, ui + h + 1, vi + h + 1)
         if float(np.std(self.template)) < MIN_TEMPLATE_STD:
             raise InvalidInputError(
                 f"the clicked patch at ({click[0]:.1f}, {click[1]:.1f}) has no texture to track "
@@ -114,8 +114,7 @@ class TargetTracker:
         image = validate_image(image)
         if image.shape != self.shape:
             raise InvalidInputError(f"image shape must stay {self.shape}, got {image.shape}")
-        gray = luminance(image)
-        H, W = gray.shape
+        H, W = image.shape[:2]
         h, r = self.half_size_px, self.search_radius_px
         if self.last.found or self.clean_score is not None:
             c = np.round(self.last.px - self._offset).astype(int)
@@ -127,7 +126,7 @@ class TargetTracker:
             obs = TargetObservation(False, self.last.px, -1.0, "target window left the image")
             self.last = obs
             return obs
-        scores = cv2.matchTemplate(self._smoothed(gray, u0, v0, u1, v1), self.template, cv2.TM_CCOEFF_NORMED)
+        scores = cv2.matchTemplate(self._smoothed(image, u0, v0, u1, v1), self.template, cv2.TM_CCOEFF_NORMED)
         _, best, _, (bx, by) = cv2.minMaxLoc(scores)
         threshold = self.min_score if self.clean_score is None else self.clean_score
         if not best >= threshold:
@@ -145,14 +144,14 @@ class TargetTracker:
         self.last = obs
         return obs
 
-    def _smoothed(self, gray: np.ndarray, u0: int, v0: int, u1: int, v1: int) -> np.ndarray:
-        """`gray[v0:v1, u0:u1]` after the Gaussian blur, computed with its surroundings (no
-        border effect inside the image)."""
+    def _smoothed(self, image: np.ndarray, u0: int, v0: int, u1: int, v1: int) -> np.ndarray:
+        """The luminance of `image[v0:v1, u0:u1]` after the Gaussian blur, computed with its
+        surroundings (no border effect inside the image); only that region is converted."""
         if self.blur_sigma_px == 0.0:
-            return gray[v0:v1, u0:u1].copy()
+            return luminance(image[v0:v1, u0:u1]).copy()
         m = int(np.ceil(3.0 * self.blur_sigma_px))
-        H, W = gray.shape
+        H, W = image.shape[:2]
         a, b = max(u0 - m, 0), max(v0 - m, 0)
-        region = gray[b : min(v1 + m, H), a : min(u1 + m, W)].astype(np.float32)
+        region = luminance(image[b : min(v1 + m, H), a : min(u1 + m, W)]).astype(np.float32)
         blurred = cv2.GaussianBlur(region, (2 * m + 1, 2 * m + 1), self.blur_sigma_px)
         return blurred[v0 - b : v1 - b, u0 - a : u1 - a]
