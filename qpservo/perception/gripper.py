@@ -147,6 +147,7 @@ def _blob_score(b: MarkerBlob, color: bool, p: DetectorParams) -> float:
     already sets a marker apart, so it may stand in front of anything (the white links)."""
     if color:
         return _ramp(b.elongation, p.elongation_ramp_rgb)
+    assert b.dark_fraction is not None  # measured on mono8
     return min(_ramp(b.elongation, p.elongation_ramp_mono), _ramp(b.dark_fraction, p.dark_fraction_ramp))
 
 
@@ -234,7 +235,7 @@ def _detect(
             if conf > 0.0:
                 dist = 0.0
                 if hint is not None and hint.centre_px is not None:
-                    dist = float(np.linalg.norm(tips.mean(axis=0) - hint.centre_px))
+                    dist = float(np.linalg.norm(0.5 * (tips[0] + tips[1]) - hint.centre_px))
                 pairs.append((conf, dist, tips, radius))
     if not pairs:
         return GripperDetection.not_found("no two blobs form a fingertip pair", searched=searched)

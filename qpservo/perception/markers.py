@@ -22,7 +22,7 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
-from qpservo.perception.image import luminance, marker_response
+from qpservo.perception.image import marker_response
 
 
 @dataclass(frozen=True)
@@ -58,7 +58,8 @@ class MarkerBlob:
         elongation: sqrt(l_min / l_max) of its second moments, 1 for a disc.
         contrast: mean blob response minus the surround's median response [0-255].
         dark_fraction: fraction of the surrounding ring darker than
-            `dark_ratio` times the blob's luminance.
+            `dark_ratio` times the blob's luminance (mono8; None in rgb8, where the
+            detector does not need it: yellowness sets a marker apart).
         area_px: thresholded blob area [px^2].
         support_response: the response on the blob (dilated by 1 px), 0 elsewhere,
             over the measurement window (float32).
@@ -70,7 +71,7 @@ class MarkerBlob:
     radius_px: float
     elongation: float
     contrast: float
-    dark_fraction: float
+    dark_fraction: float | None
     area_px: float
     support_response: np.ndarray
     level: float
@@ -264,19 +265,30 @@ def measure_blob(
     blob = (labels == lab).view(np.uint8)
     elongation = _elongation(cv2.moments(blob, binaryImage=True))
     support = cv2.dilate(blob, _SQUARE_3)
-    wgt = np.clip((resp - bg) / (peak - bg), 0.0, 1.0) * support
+    wgt = resp - bg  # float32, in place from here: clip((resp - bg) / (peak - bg), 0, 1) * support
+    wgt /= peak - bg
+    np.maximum(wgt, 0.0, out=wgt)
+    np.minimum(wgt, 1.0, out=wgt)
+    wgt *= support
     mw = cv2.moments(wgt)
     cu_f, cv_f = mw["m10"] / mw["m00"] + u0, mw["m01"] / mw["m00"] + v0
-    lum = luminance(crop)
-    blob_lum = cv2.mean(lum, blob)[0]
-    dx2 = (np.arange(crop.shape[1]) + u0 - cu_f) ** 2
-    dy2 = (np.arange(crop.shape[0]) + v0 - cv_f) ** 2
-    ring = (cv2.dilate(blob, _SQUARE_5) == 0) & (dx2[None, :] + dy2[:, None] <= (2.5 * radius + 1.5) ** 2)
-    n_ring = np.count_nonzero(ring)
-    dark = np.count_nonzero(ring & (lum < params.dark_ratio * blob_lum)) / n_ring if n_ring else 0.0
+    dark = None if image.ndim == 3 else _dark_fraction(crop, blob, (u0, v0), (cu_f, cv_f), radius, params.dark_ratio)
     contrast = cv2.mean(resp, blob)[0] - bg
     return MarkerBlob(np.array([cu_f, cv_f]), radius, elongation, contrast, dark, float(area),
                       resp * support, level, (u0, v0))
+
+
+def _dark_fraction(gray: np.ndarray, blob: np.ndarray, origin: tuple[int, int], centre: tuple[float, float],
+                   radius: float, dark_ratio: float) -> float:
+    """Fraction of the ring around `blob` (outside it dilated by 2 px, within 2.5 r + 1.5 px of
+    its `centre`) darker than `dark_ratio` x the blob's mean; `gray` and `blob` are the window
+    at `origin` (u0, v0) [px]."""
+    blob_gray = cv2.mean(gray, blob)[0]
+    dx2 = (np.arange(gray.shape[1]) + origin[0] - centre[0]) ** 2
+    dy2 = (np.arange(gray.shape[0]) + origin[1] - centre[1]) ** 2
+    ring = (cv2.dilate(blob, _SQUARE_5) == 0) & (dx2[None, :] + dy2[:, None] <= (2.5 * radius + 1.5) ** 2)
+    n_ring = np.count_nonzero(ring)
+    return np.count_nonzero(ring & (gray < dark_ratio * blob_gray)) / n_ring if n_ring else 0.0
 
 
 def _elongation(m: dict[str, float]) -> float:
