@@ -8,6 +8,8 @@ import sys
 import threading
 from pathlib import Path
 
+import cv2
+
 from qpservo.config import load_config
 from qpservo.robot import RobotSpec
 from qpservo.service.node import ServoNode
@@ -26,6 +28,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    cv2.setNumThreads(1)  # perception works on small windows: waking OpenCV's pool costs more than it saves
     spec = RobotSpec.load(args.robot)
     config = load_config(args.config or spec.default_config_path)
     stop = threading.Event()
