@@ -8,14 +8,19 @@ Frame `seq` of a `World`, every message stamped with the sim time `sim_time_s`:
 
 The joint state goes first: a service that pairs the images with their frame's joint state
 then has it when the pair completes. Publishers block rather than drop (a dropped image
-would be a frame the service never answers).
+would be a frame the service never answers). The cameras render straight into two
+reusable bytearrays that are put as they are (`put` copies a bytearray as it copies bytes),
+so no `ndarray.tobytes()` copy of each image sits on the image-to-command path (0.9 MB and
+~0.2 ms per 640x480 rgb8 image here).
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from typing import Any
 
+import numpy as np
 import zenoh
 
 from qpservo.messages import encode_joint_state, encode_truth, image_attachment
@@ -44,6 +49,11 @@ class FramePublisher:
         self._state_pub = session.declare_publisher(f"{ns}/joint_state", encoding=JSON, congestion_control=block)
         self._truth_pub = (session.declare_publisher(f"{ns}/sim/truth", encoding=JSON, congestion_control=block)
                            if truth else None)
+        shape = world.stereo.image_shape
+        self._payloads = (bytearray(math.prod(shape)), bytearray(math.prod(shape)))
+        self._images = (np.frombuffer(self._payloads[0], np.uint8).reshape(shape),
+                        np.frombuffer(self._payloads[1], np.uint8).reshape(shape))
+        """Writable views of `_payloads`: the cameras render into them."""
 
     def publish(self, seq: int, on_images: Callable[[int], None] | None = None) -> None:
         """Render and publish frame `seq` at the world's current state.
@@ -51,15 +61,15 @@ class FramePublisher:
         `on_images(seq)` runs just before the images are handed to Zenoh (where a latency
         benchmark starts its clock)."""
         sim_time_s = self.world.time_s
-        images = self.world.camera_images()
+        images = self.world.stereo.images(out=self._images)
         state = self.world.joint_state()
         if self._joint_noise is not None:
             state = self._joint_noise.apply(state)
         self._state_pub.put(encode_joint_state(sim_time_s, seq, state["name"], state["position"], state["velocity"]))
         if on_images is not None:
             on_images(seq)
-        for side, image in zip(STEREO, images, strict=True):
-            self._image_pub[side].put(image.tobytes(), attachment=image_attachment(seq, sim_time_s, image))
+        for side, payload, image in zip(STEREO, self._payloads, images, strict=True):
+            self._image_pub[side].put(payload, attachment=image_attachment(seq, sim_time_s, image))
         if self._truth_pub is not None:
             self._truth_pub.put(encode_truth(seq, self.world.truth()))
 

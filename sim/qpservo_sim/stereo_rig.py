@@ -84,25 +84,40 @@ class StereoRig:
                 continue
         return out
 
-    def render(self, camera: str) -> np.ndarray:
-        """RGB image (H, W, 3) uint8 of one camera (the renderer is made on first use)."""
+    @property
+    def image_shape(self) -> tuple[int, ...]:
+        """Shape of the delivered images: (H, W, 3) rgb8 or (H, W) mono8."""
+        width, height = (int(v) for v in self.model.cam_resolution[self.model.camera(STEREO[0]).id])
+        return (height, width, 3) if self.encoding == "rgb8" else (height, width)
+
+    def render(self, camera: str, out: np.ndarray | None = None) -> np.ndarray:
+        """RGB image (H, W, 3) uint8 of one camera, written into `out` when given (the
+        renderer is made on first use)."""
         if self._renderer is None:
             cam = self.model.camera(STEREO[0]).id
             width, height = (int(v) for v in self.model.cam_resolution[cam])
             self._renderer = mujoco.Renderer(self.model, height=height, width=width)
         self._renderer.update_scene(self.data, camera=camera)
-        return np.asarray(self._renderer.render())
+        return np.asarray(self._renderer.render(out=out))
 
     def render_stereo(self) -> tuple[np.ndarray, np.ndarray]:
         """The (left, right) RGB images, (H, W, 3) uint8."""
         return self.render(STEREO[0]), self.render(STEREO[1])
 
-    def images(self) -> tuple[np.ndarray, np.ndarray]:
-        """The (left, right) images as the cameras deliver them: rgb8 (H, W, 3) or mono8 (H, W)."""
-        left, right = self.render_stereo()
+    def images(self, out: tuple[np.ndarray, np.ndarray] | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """The (left, right) images as the cameras deliver them: rgb8 (H, W, 3) or mono8 (H, W)
+        (BT.601 luma of the render, like a grayscale imager); written into `out` (two
+        C-contiguous uint8 arrays of `image_shape`) when given."""
         if self.encoding == "mono8":
-            return (cv2.cvtColor(left, cv2.COLOR_RGB2GRAY), cv2.cvtColor(right, cv2.COLOR_RGB2GRAY))
-        return left, right
+            rgb = self.render_stereo()
+            if out is None:
+                return cv2.cvtColor(rgb[0], cv2.COLOR_RGB2GRAY), cv2.cvtColor(rgb[1], cv2.COLOR_RGB2GRAY)
+            for image, dst in zip(rgb, out, strict=True):
+                cv2.cvtColor(image, cv2.COLOR_RGB2GRAY, dst=dst)
+            return out
+        if out is None:
+            return self.render_stereo()
+        return self.render(STEREO[0], out[0]), self.render(STEREO[1], out[1])
 
     def close(self) -> None:
         """Free the renderer's GL context."""
