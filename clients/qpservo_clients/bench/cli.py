@@ -40,6 +40,31 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--only", choices=SECTIONS, action="append", help="run only these sections (repeatable; default all)"
     )
     parser.add_argument("--frames", type=int, default=300, help="servo frames replayed per QP figure (default 300)")
+    parser.add_argument("--resolution", type=_resolution, metavar="WxH",
+                        help="service section: render the cameras at W x H px (default: the scene's 640x480)")
+    parser.add_argument("--robots", type=_count, default=1, metavar="N",
+                        help="service section: N services and N simulated robots on one router, "
+                             "their frames in phase (default 1)")
+    parser.add_argument("--stagger", action="store_true",
+                        help="service section, with --robots N: spread the robots' frames evenly over the period")
+
+
+def _count(text: str) -> int:
+    """A whole number >= 1."""
+    if not text.isdigit() or int(text) < 1:
+        raise argparse.ArgumentTypeError(f"need a whole number >= 1, got {text!r}")
+    return int(text)
+
+
+def _resolution(text: str) -> tuple[int, int]:
+    """`WxH` -> (W, H) [px]."""
+    try:
+        width, height = (int(v) for v in text.lower().split("x"))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"resolution must be WxH in pixels (e.g. 1280x960), got {text!r}") from None
+    if not (16 <= width <= 8192 and 16 <= height <= 8192):
+        raise argparse.ArgumentTypeError(f"resolution sides must be 16..8192 px, got {width}x{height}")
+    return width, height
 
 
 def record_servo_run(frames: int) -> tuple[Any, list[Observation], StereoTarget]:
@@ -119,7 +144,8 @@ def _section(name: str) -> Callable[[argparse.Namespace], dict[str, Any]]:
     if name == "perception":
         return lambda args: _bench_perception_on_rendered_pair()
     service_bench = importlib.import_module("qpservo_clients.bench.service")
-    return lambda args: service_bench.bench_image_to_command()
+    return lambda args: service_bench.bench_image_to_command(
+        resolution=args.resolution, robots=args.robots, stagger=args.stagger)
 
 
 def _bench_perception_on_rendered_pair() -> dict[str, Any]:
