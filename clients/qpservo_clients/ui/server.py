@@ -37,7 +37,7 @@ STATIC = {
 
 
 def web_file(name: str) -> bytes:
-    """A file of the page (clients/ui/web/)."""
+    """A file of the page (clients/qpservo_clients/ui/web/)."""
     return (resources.files("qpservo_clients.ui") / "web" / name).read_bytes()
 
 
