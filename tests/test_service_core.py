@@ -312,6 +312,22 @@ def test_a_target_the_controller_refuses_changes_nothing() -> None:
     assert rig.core.controller.target == controller_target  # type: ignore[union-attr]
 
 
+def test_a_target_refused_when_its_turn_comes_is_dropped_and_the_next_one_servoed() -> None:
+    """New camera info (with distortion) can make the active target's pixel undistort outside
+    the image: the rebuilt controller refuses it, so it is dropped with a reason on the
+    errors and the queue goes on (it must not kill the worker, nor be counted as reached)."""
+    rig = Rig()
+    corner = json.dumps({"id": "a", "left": [1.0, 1.0], "right": [1.0, 1.0]}).encode()
+    rig.tick(Control("target", corner), target("b", mode="queue"))
+    assert rig.tick().status.target_id == "a"
+    rig.cameras = tuple(dataclasses.replace(c, D=np.array([-0.2, 0.0, 0.0, 0.0, 0.0])) for c in CAMERAS)  # type: ignore[assignment]
+    step = rig.tick(infos=True)
+    assert [key for key, _ in step.out.rejections] == ["target"]
+    assert "target a dropped when its turn came" in step.out.rejections[0][1]
+    assert (step.status.target_id, step.status.queue_ids) == ("b", ())
+    assert rig.run_until("servoing", 3)[-1].status.target_id == "b"
+
+
 def test_bad_controls_are_rejected_one_each_and_a_gripper_command_goes_out() -> None:
     rig = Rig()
     step = rig.tick(Control("gripper", b'{"action": "wave"}'), Control("stop", b"[1]"), Control("resume", b"{"),

@@ -58,6 +58,8 @@ class ServoCore:
         self.frame = FrameReport()
         self.pacer = StatusPacer(config.service.status_rate_hz)
         self._joint_states: deque[JointState] = deque(maxlen=config.service.joint_filter_frames)
+        self._refusals: list[tuple[str, str]] = []
+        """Targets dropped when their turn came, for `{ns}/errors` (key, reason)."""
         self._joint_state: JointState | None = None
         self._joint_state_mono_s = -math.inf
         self._frame_mono_s: float | None = None
@@ -94,6 +96,8 @@ class ServoCore:
                 out.command = JointCommand(self.controller.brake(), None)
         if self.targets() != targets:
             out.targets = self.targets()
+        out.rejections.extend(self._refusals)
+        self._refusals.clear()
         return out
 
     def published(self, mono_s: float, wall_s: float) -> ServiceStatus | None:
@@ -131,8 +135,7 @@ class ServoCore:
                 self.state = ServiceState(State.FAULT, f"controller: {exc}")
                 return
             self.state = ServiceState(State.IDLE)
-            if self.mission.active is not None:
-                self._activate(self.mission.active)
+            self._start_active()
 
     def _control(self, control: Control, wall_s: float, out: Outputs) -> None:
         if control.key == "gripper":
@@ -143,8 +146,7 @@ class ServoCore:
         elif control.key == "resume":
             decode_trigger(control.payload)
             self.mission.stopped = False
-            if self.mission.active is not None:  # retry a target that stalled
-                self._activate(self.mission.active)
+            self._start_active()  # retry a target that stalled
         elif control.key == "target":
             self._submit_target(control.payload, wall_s)
         else:
@@ -162,6 +164,20 @@ class ServoCore:
             self._activate(request)  # the controller may still refuse it: then nothing changed
         self.mission.submit(request)
         self.followers.start(request, self.controller.cameras if self.controller else None)
+
+    def _start_active(self) -> bool:
+        """Activate the mission's active target, now that its turn came (after an arrival,
+        a gripper action, a resume or new camera info). One the controller refuses (its
+        pixel undistorts outside the image under these cameras) is dropped, reported on
+        `{ns}/errors` and the next one tried. True when a target is active."""
+        while self.mission.active is not None:
+            try:
+                self._activate(self.mission.active)
+                return True
+            except InvalidInputError as exc:
+                dropped = self.mission.abandon()
+                self._refusals.append(("target", f"target {dropped.id} dropped when its turn came: {exc}"))
+        return False
 
     def _activate(self, request: TargetRequest) -> None:
         """Make `request` the controller's target (it keeps its previous one if it refuses)."""
@@ -210,8 +226,8 @@ class ServoCore:
         mission, s = self.mission, self.config.service
         if mission.grasp is not None:
             still = fingers_still(observation, self.robot.spec.gripper_joints)
-            if mission.update_grasp(stamp_s, still, s.grasp_settle_s, s.grasp_timeout_s) and mission.active:
-                self._activate(mission.active)
+            if mission.update_grasp(stamp_s, still, s.grasp_settle_s, s.grasp_timeout_s):
+                self._start_active()
         if mission.stopped or mission.grasp is not None:
             self.state = ServiceState(State.HALTED, "stopped") if mission.stopped else ServiceState(State.GRASPING)
             return self.controller.brake()
@@ -234,8 +250,7 @@ class ServoCore:
             if action is not None:
                 out.grippers.append(action)
                 self.state = ServiceState(State.GRASPING)
-            elif mission.active is not None:
-                self._activate(mission.active)
+            elif self._start_active():
                 self.state = ServiceState(State.SERVOING)
         elif status.code in HALT_REASONS:
             self.state = ServiceState(State.HALTED, HALT_REASONS[status.code])

@@ -97,6 +97,13 @@ class Mission:
             return True
         return False
 
+    def abandon(self) -> TargetRequest:
+        """Drop the active target (the controller refused it) and start the next one."""
+        assert self.active is not None
+        dropped, self.active = self.active, None
+        self._next()
+        return dropped
+
     def _next(self) -> None:
         self.active = self.queue.popleft() if self.queue else None
 
