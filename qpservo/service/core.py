@@ -74,7 +74,8 @@ class ServoCore:
         self._take_infos(inputs.infos)
         if inputs.joint_state is not None:
             self._joint_states.append(inputs.joint_state)
-            self._joint_state, self._joint_state_mono_s = rolling_average(self._joint_states), inputs.joint_state_mono_s
+            self._joint_state = rolling_average(self._joint_states, self.config.service.stale_timeout_s)
+            self._joint_state_mono_s = inputs.joint_state_mono_s
         for control in inputs.controls:
             try:
                 self._control(control, inputs.wall_s, out)
