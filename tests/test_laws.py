@@ -156,3 +156,23 @@ def test_image_laws_brake_after_convergence_unless_tracking(after: AfterConverge
         assert (results[1].velocity_rad_s is not None) is (after is AfterConvergence.TRACK)
         law.reset()
         assert law.command(frame(robot, target_s, False)).code is StatusCode.SERVOING
+
+
+def test_a_joint_that_can_no_longer_stop_in_range_brakes_at_the_acceleration_limit() -> None:
+    """Moving down fast just above the lower limit's margin, joint 4 can no longer stop in
+    range: the braking-position box lies above the acceleration box (they do not meet).
+    The command brakes at the acceleration limit (it jumped to the position box's lower
+    bound before, past the acceleration limit) and the status names the conflict."""
+    robot = RobotModel(WORLD.spec)
+    q = START_Q.copy()
+    q[3] = robot.q_min[3] + CONFIG.position_margin_rad + 0.01
+    world = KinematicWorld(q, WORLD.cameras)
+    world.qdot[3] = -2.0  # [rad/s]; braking at 12.5 rad/s^2 needs 0.16 rad, 0.01 rad are left
+    controller = Controller(robot, WORLD.cameras, CONFIG)
+    controller.set_target(None)
+    command, status = controller.step(world.observe())
+    a_max_dt = robot.spec.acceleration_limits_rad_s2[3] * DT_S
+    assert command.velocity_rad_s[3] == pytest.approx(-2.0 + a_max_dt)
+    assert "limit_conflict:" + robot.spec.controlled_joints[3] in status.active_limits
+    step = np.abs(command.velocity_rad_s - world.qdot[:7])
+    assert np.all(step <= robot.spec.acceleration_limits_rad_s2 * DT_S + 1e-12), "every joint within a_max dt"

@@ -32,13 +32,14 @@ def test_braking_from_rest_stays_at_rest() -> None:
 def test_clipping_respects_every_box(v: np.ndarray, centres: list[np.ndarray], widths: list[np.ndarray]) -> None:
     boxes = [(c - w, c + w) for c, w in zip(centres, widths, strict=True)]
     lo, hi = intersect_boxes(boxes)
-    clipped = clip_to_box(v, (lo, hi))
+    fallback = -v
+    clipped = clip_to_box(v, (lo, hi), fallback)
     meets = lo <= hi
     for box_lo, box_hi in boxes:
         assert np.all(clipped[meets] >= box_lo[meets]) and np.all(clipped[meets] <= box_hi[meets])
     inside = meets & np.all([(v >= b_lo) & (v <= b_hi) for b_lo, b_hi in boxes], axis=0)
     assert np.array_equal(clipped[inside], v[inside]), "a velocity inside every box is left alone"
-    assert np.array_equal(clipped[~meets], lo[~meets]), "boxes that do not meet: the lower bound wins"
+    assert np.array_equal(clipped[~meets], fallback[~meets]), "boxes that do not meet: the fallback"
 
 
 def test_intersection_of_velocity_acceleration_and_position_boxes() -> None:

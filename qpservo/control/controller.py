@@ -131,8 +131,11 @@ class Controller:
         result, error = self._decide(observation, v_prev, joint_limits, boxes)
         a_max = self.robot.spec.acceleration_limits_rad_s2
         v = result.velocity_rad_s if result.velocity_rad_s is not None else brake_velocity(v_prev, a_max, self.dt_s)
+        box = intersect_boxes(boxes.values())
         if self.law.bounded or result.code is not StatusCode.SERVOING:
-            v = clip_to_box(v, intersect_boxes(boxes.values()))
+            v = clip_to_box(v, box, brake_velocity(v_prev, a_max, self.dt_s))
+        names = self.robot.spec.controlled_joints
+        conflicts = tuple(f"limit_conflict:{names[i]}" for i in np.flatnonzero(box[1] < box[0]))
         self._v_prev = v
         self.last_qp = result.qp
         a = acceleration_command(v, v_prev, self.dt_s, a_max, self.config.velocity_feedback_1_s, qdot_measured)
@@ -145,7 +148,7 @@ class Controller:
             initial_error_norm_px=self._initial_error_norm_px,
             solve_us=result.solve_us,
             solver=self.law.solver,
-            active_limits=result.active_limits,
+            active_limits=result.active_limits + conflicts,
         )
         return Command(self.robot.spec.controlled_joints, v, a), status
 

@@ -7,8 +7,10 @@ All on the controlled joints, velocities [rad/s], accelerations [rad/s^2]:
 * `intersect_boxes` and `clip_to_box`: the joint velocity box is the intersection of the
   velocity, acceleration and braking-position boxes, `lo = max_i lo_i`, `hi = min_i hi_i`;
   a command is clipped into it so solver tolerance never leaks past a hard limit. When
-  the boxes do not meet (`hi < lo`, e.g. a measured velocity the joint can no longer
-  brake from in range) the command is `lo`.
+  the boxes do not meet (`hi < lo`: a velocity the joint can no longer brake from in
+  range with the acceleration it has) no command keeps every limit; the joint then gets
+  the `fallback` the controller passes, braking at the acceleration limit: the one limit
+  a command can always keep, and the fastest way back inside the others.
 * `acceleration_command`: `a = (v - v_prev) / dt + k (v_prev - qdot_measured)` within
   `+-a_max`; the feedback term (k = `velocity_feedback_1_s`) makes a robot that
   integrates accelerations forget velocities the controller did not command.
@@ -36,10 +38,10 @@ def intersect_boxes(boxes: Iterable[Box]) -> Box:
     return np.maximum.reduce(los), np.minimum.reduce(his)
 
 
-def clip_to_box(v: np.ndarray, box: Box) -> np.ndarray:
-    """`v` clipped into `box`, or to `lo` where the box is empty."""
+def clip_to_box(v: np.ndarray, box: Box, fallback: np.ndarray) -> np.ndarray:
+    """`v` clipped into `box`, and `fallback` where the box is empty (`hi < lo`)."""
     lo, hi = box
-    return np.asarray(np.clip(v, lo, np.maximum(lo, hi)))
+    return np.asarray(np.where(hi < lo, fallback, np.clip(v, lo, np.maximum(lo, hi))))
 
 
 def acceleration_command(
