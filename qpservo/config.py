@@ -15,6 +15,7 @@ from pathlib import Path
 from typing import Any, TypeVar
 
 from qpservo.errors import InvalidConfigError
+from qpservo.messages import MAX_QUEUE_IDS
 
 COMMAND_OUTPUTS = ("velocity", "acceleration", "both")
 
@@ -192,6 +193,8 @@ class ServiceConfig:
         track_target: follow the clicked target from frame to frame (moving cameras).
         grasp_settle_s: after a gripper action, the fingers must be still this long.
         grasp_timeout_s: a gripper action is done after this long in any case.
+        max_queue: targets the queue holds behind the active one; one more is refused
+            (`queue_full`) and nothing queued is lost.
     """
 
     stale_timeout_s: float = 0.2
@@ -201,12 +204,16 @@ class ServiceConfig:
     track_target: bool = False
     grasp_settle_s: float = 0.3
     grasp_timeout_s: float = 3.0
+    max_queue: int = 32
 
     def __post_init__(self) -> None:
         if self.command_output not in COMMAND_OUTPUTS:
             raise InvalidConfigError(f"command_output must be one of {COMMAND_OUTPUTS}, got {self.command_output!r}")
         for name in ("stale_timeout_s", "status_rate_hz", "grasp_settle_s", "grasp_timeout_s"):
             _check_range(self, name, 0.0, math.inf, low_open=True)
+        if isinstance(self.max_queue, bool) or not isinstance(self.max_queue, int) \
+                or not 1 <= self.max_queue <= MAX_QUEUE_IDS:
+            raise InvalidConfigError(f"max_queue must be an integer in [1, {MAX_QUEUE_IDS}], got {self.max_queue!r}")
         if not 1 <= self.joint_filter_frames <= 100:
             raise InvalidConfigError(f"joint_filter_frames must be in [1, 100], got {self.joint_filter_frames}")
 

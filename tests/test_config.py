@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 
-from qpservo.config import AfterConvergence, Config, ControllerConfig, ControlMode, load_config
+from qpservo.config import AfterConvergence, Config, ControllerConfig, ControlMode, ServiceConfig, load_config
 from qpservo.errors import InvalidConfigError
 
 
@@ -44,3 +44,10 @@ def test_a_bad_mode_in_a_file_names_the_file_and_the_choices(tmp_path: Path) -> 
     path.write_text("[controller]\nmode = 1\n")
     with pytest.raises(InvalidConfigError, match=r"\[controller\].mode must be one of \['qp', 'pinv', 'pbvs'\], got 1"):
         load_config(path)
+
+
+@pytest.mark.parametrize("value", [0, 4097, 2.5, True, "8"])
+def test_max_queue_must_be_a_whole_number_a_status_can_list(value: object) -> None:
+    with pytest.raises(InvalidConfigError, match=r"max_queue must be an integer in \[1, 4096\]"):
+        ServiceConfig(max_queue=value)  # type: ignore[arg-type]
+    assert ServiceConfig().max_queue == 32

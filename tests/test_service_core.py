@@ -328,6 +328,17 @@ def test_a_target_refused_when_its_turn_comes_is_dropped_and_the_next_one_servoe
     assert rig.run_until("servoing", 3)[-1].status.target_id == "b"
 
 
+def test_a_target_beyond_max_queue_is_refused_as_queue_full_and_nothing_queued_is_lost() -> None:
+    rig = Rig(config=with_service(max_queue=2))
+    step = rig.tick(target("a", FAR_GOAL_Q), target("b", mode="queue"), target("c", mode="queue"),
+                    target("d", mode="queue"))
+    assert [key for key, _ in step.out.rejections] == ["target"]
+    assert step.out.rejections[0][1].startswith("queue_full: the queue holds at most 2 targets; target d")
+    assert (step.status.target_id, step.status.queue_ids) == ("a", ("b", "c"))
+    step = rig.tick(target("e"))  # a replace is never refused for a full queue: it drops the queue
+    assert not step.out.rejections and (step.status.target_id, step.status.queue_ids) == ("e", ())
+
+
 def test_bad_controls_are_rejected_one_each_and_a_gripper_command_goes_out() -> None:
     rig = Rig()
     step = rig.tick(Control("gripper", b'{"action": "wave"}'), Control("stop", b"[1]"), Control("resume", b"{"),

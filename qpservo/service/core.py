@@ -161,6 +161,10 @@ class ServoCore:
         sizes = [(self.cameras[s].width, self.cameras[s].height) for s in SIDES]
         request = decode_target(payload, sizes, f"target-{self._last_id_ns}")
         stereo_target(request)  # validate before anything changes
+        max_queue = self.config.service.max_queue
+        if not self.mission.takes_over(request) and len(self.mission.queue) >= max_queue:
+            raise InvalidInputError(f"queue_full: the queue holds at most {max_queue} targets; target "
+                                    f"{request.id} refused, the queue is unchanged")
         if self.mission.takes_over(request):
             self._activate(request)  # the controller may still refuse it: then nothing changed
         self.mission.submit(request)
