@@ -167,6 +167,35 @@ def _target_dict(request: TargetRequest) -> dict[str, Any]:
 
 
 @dataclass(frozen=True)
+class TargetReply:
+    """The `{ns}/target` queryable's answer to a target sent as a `get`: accepted (with the
+    id the service gave it and the queue behind the active target) or refused (`reason`)."""
+
+    accepted: bool
+    id: str | None = None
+    queue: tuple[str, ...] = ()
+    reason: str | None = None
+
+    def encode(self) -> bytes:
+        if self.accepted:
+            return encode({"accepted": True, "id": self.id, "queue": list(self.queue)})
+        return encode({"accepted": False, "reason": self.reason})
+
+    @classmethod
+    def decode(cls, payload: bytes) -> TargetReply:
+        message = decode_json(payload)
+        accepted = message.get("accepted")
+        if not isinstance(accepted, bool):
+            raise InvalidInputError(f"a target reply needs accepted: true|false, got {message!r:.80}")
+        if not accepted:
+            return cls(False, reason=_optional_string(message, "reason") or "refused")
+        target_id = message.get("id")
+        if not isinstance(target_id, str):
+            raise InvalidInputError(f"an accepted target reply needs its id, got {message!r:.80}")
+        return cls(True, target_id, _string_list(message, "queue", MAX_QUEUE_IDS))
+
+
+@dataclass(frozen=True)
 class QueueReply:
     """The `{ns}/queue` reply: the service's own view of its targets. `active` is the target
     the status's `target_id` names (servoed, or the last one reached while holding or

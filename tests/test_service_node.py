@@ -13,11 +13,11 @@ import pytest
 import zenoh
 
 from qpservo.config import load_config
-from qpservo.messages import decode_target, encode, encode_target
+from qpservo.messages import TargetReply, decode_target, encode, encode_target
 from qpservo.robot import RobotSpec
 from qpservo.service.node import ServoNode
 from qpservo.transport import make_config
-from qpservo_clients.client import ServoClient
+from qpservo_clients.client import ServoClient, ServoTimeoutError, TargetRefusedError
 from qpservo_sim.kinematic import stereo_cameras
 
 NAME = "nodetest"
@@ -116,3 +116,27 @@ def test_servo_client_reads_the_queue_as_typed_targets(node: ServoNode, router_e
         reply = client.queue()
     assert reply.active is not None and (reply.active.id, reply.active.on_arrival) == ("a", "close")
     assert [(t.id, t.angle_deg, t.left_px) for t in reply.queue] == [("b", 20.0, (330.0, 240.0))]
+
+
+def test_a_target_sent_as_a_query_is_acknowledged_accepted_with_the_queue_or_refused_with_the_reason(
+        node: ServoNode, router_endpoint: str) -> None:
+    with ServoClient(name=NAME, connect=[router_endpoint]) as client:
+        deadline = time.monotonic() + 5.0
+        while node.core.controller is None and time.monotonic() < deadline:
+            time.sleep(0.02)
+        first = client.send_target((320.0, 250.0), (300.0, 250.0), target_id="a")
+        replies = [r.ok for r in client.session.get(f"{NS}/target", payload=_target("b", "queue"), timeout=2.0)
+                   if r.ok is not None]
+        assert first == "a" and len(replies) == 1
+        assert TargetReply.decode(replies[0].payload.to_bytes()) == TargetReply(True, "b", ("b",))
+        with pytest.raises(TargetRefusedError, match="outside the 640x480 image"):
+            client.send_target((1e4, 250.0), (300.0, 250.0), mode="queue")
+        assert [t.id for t in client.queue().queue] == ["b"], "a refused target changes nothing"
+
+
+def test_send_target_fails_clearly_when_no_service_answers(router_endpoint: str) -> None:
+    with ServoClient(name="nobody", connect=[router_endpoint]) as client:
+        started = time.monotonic()
+        with pytest.raises(ServoTimeoutError, match=r"no service answered qpservo/nobody/target within 0\.5 s"):
+            client.send_target((1.0, 2.0), (3.0, 4.0), timeout_s=0.5)
+        assert time.monotonic() - started < 2.0

@@ -18,7 +18,7 @@ import pytest
 import zenoh
 
 from qpservo.camera import PinholeCamera, look_at
-from qpservo.messages import QueueReply, ServiceStatus, TargetRequest, encode, image_attachment
+from qpservo.messages import QueueReply, ServiceStatus, TargetReply, TargetRequest, encode, image_attachment
 from qpservo.transport import make_config
 from qpservo_clients.launch import Stack
 from qpservo_clients.ui.app import UIApp
@@ -44,6 +44,12 @@ class Robot:
     heard: list[bytes] = field(default_factory=list)
     queue_reply: bytes | None = None
     queue_asked: int = 0
+
+    def answer_target(self, query: zenoh.Query) -> None:
+        """A target sent as a query (the acknowledged form): heard, and accepted as a service would."""
+        payload = query.payload.to_bytes() if query.payload is not None else b""
+        self.heard.append(payload)
+        query.reply(f"{NS}/target", TargetReply(True, json.loads(payload)["id"]).encode())
 
     def answer_queue(self, query: zenoh.Query) -> None:
         self.queue_asked += 1
@@ -76,6 +82,7 @@ def robot(endpoint: str) -> Iterator[Robot]:
     robot = Robot(zenoh_session)
     sub = zenoh_session.declare_subscriber(f"{NS}/target", lambda s: robot.heard.append(s.payload.to_bytes()))
     queryables.append(zenoh_session.declare_queryable(f"{NS}/queue", robot.answer_queue))
+    queryables.append(zenoh_session.declare_queryable(f"{NS}/target", robot.answer_target))
     time.sleep(0.5)  # let the router learn the subscription before anything is published
     yield robot
     sub.undeclare()

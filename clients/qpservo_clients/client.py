@@ -29,6 +29,7 @@ from qpservo.messages import (
     TARGET_MODES,
     QueueReply,
     ServiceStatus,
+    TargetReply,
     TargetRequest,
     encode_gripper,
     encode_target,
@@ -39,10 +40,16 @@ from qpservo.transport import make_config, namespace
 JSON = zenoh.Encoding.APPLICATION_JSON
 ERRORS_KEPT = 10000
 LOG = logging.getLogger(__name__)
+TARGET_REPLY_TIMEOUT_S = 2.0
+"""How long `send_target` waits for the service's answer (INTERFACE v2) [s]."""
 
 
 class ServoTimeoutError(QPServoError, TimeoutError):
-    """`wait_until` ran out of time; the message carries the last status seen."""
+    """The service did not answer in time (the message says what was waited for)."""
+
+
+class TargetRefusedError(QPServoError):
+    """The service refused a target; the message carries its reason."""
 
 
 class ServoClient:
@@ -78,8 +85,15 @@ class ServoClient:
         on_arrival: str | None = None,
         tolerance_px: float = 2.0,
         target_id: str | None = None,
+        acknowledged: bool = True,
+        timeout_s: float = TARGET_REPLY_TIMEOUT_S,
     ) -> str:
-        """Publish a target (`mode` replace or queue); returns its id."""
+        """Send a target (`mode` replace or queue); returns its id.
+
+        Acknowledged (the default): sent as a query on `{ns}/target`, and back only once the
+        service has accepted it (raises `TargetRefusedError` with the service's reason, or
+        `ServoTimeoutError` when no service answers within `timeout_s`). Otherwise put and
+        forgotten (the contract's put form)."""
         if mode not in TARGET_MODES:
             raise InvalidInputError(f"mode must be one of {TARGET_MODES}, got {mode!r}")
         request = TargetRequest(
@@ -88,8 +102,18 @@ class ServoClient:
             (float(right_px[0]), float(right_px[1])),
             angle_deg, mode, on_arrival, float(tolerance_px),
         )
-        self.session.put(f"{self.ns}/target", encode_target(request), encoding=JSON)
-        return request.id
+        if not acknowledged:
+            self.session.put(f"{self.ns}/target", encode_target(request), encoding=JSON)
+            return request.id
+        for reply in self.session.get(f"{self.ns}/target", payload=encode_target(request), timeout=timeout_s):
+            if reply.ok is None:
+                continue
+            answer = TargetReply.decode(reply.ok.payload.to_bytes())
+            if not answer.accepted:
+                raise TargetRefusedError(f"target {request.id} refused by the service: {answer.reason}")
+            return request.id
+        raise ServoTimeoutError(f"no service answered {self.ns}/target within {timeout_s} s "
+                                f"(is `qpservo serve` running with this --name, on this router?)")
 
     def gripper(self, action: str) -> None:
         """Open or close the gripper now (`{ns}/gripper`)."""

@@ -23,7 +23,15 @@ from qpservo.config import Config
 from qpservo.control.controller import Command, Controller, Observation, StereoTarget
 from qpservo.control.status import StatusCode
 from qpservo.errors import InvalidInputError, QPServoError
-from qpservo.messages import JointState, ServiceStatus, TargetRequest, decode_gripper, decode_target, decode_trigger
+from qpservo.messages import (
+    JointState,
+    ServiceStatus,
+    TargetReply,
+    TargetRequest,
+    decode_gripper,
+    decode_target,
+    decode_trigger,
+)
 from qpservo.perception.gripper import DetectorParams
 from qpservo.robot import RobotModel
 from qpservo.service.events import CONTROL_KEYS, Control, FramePair, Inputs, JointCommand, Outputs, Targets
@@ -78,9 +86,15 @@ class ServoCore:
             self._joint_state_mono_s = inputs.joint_state_mono_s
         for control in inputs.controls:
             try:
-                self._control(control, inputs.wall_s, out)
+                target_id = self._control(control, inputs.wall_s, out)
             except InvalidInputError as exc:
                 out.rejections.append((control.key, str(exc)))
+                if control.ticket is not None:
+                    out.replies.append((control.ticket, TargetReply(False, reason=str(exc))))
+                continue
+            if control.ticket is not None:
+                queue = tuple(r.id for r in self.mission.queue)
+                out.replies.append((control.ticket, TargetReply(True, target_id, queue)))
         if self._frame_mono_s is None or inputs.frame is not None:
             self._frame_mono_s = inputs.mono_s
         if inputs.frame is not None:
@@ -138,7 +152,9 @@ class ServoCore:
             self.state = ServiceState(State.IDLE)
             self._start_active()
 
-    def _control(self, control: Control, wall_s: float, out: Outputs) -> None:
+    def _control(self, control: Control, wall_s: float, out: Outputs) -> str | None:
+        """Apply one control message; a target's id when it is one."""
+        target_id = None
         if control.key == "gripper":
             out.grippers.append(decode_gripper(control.payload))
         elif control.key == "stop":
@@ -149,12 +165,13 @@ class ServoCore:
             self.mission.stopped = False
             self._start_active()  # retry a target that stalled
         elif control.key == "target":
-            self._submit_target(control.payload, wall_s)
+            target_id = self._submit_target(control.payload, wall_s)
         else:
             raise InvalidInputError(f"unknown control key {control.key!r}: expected one of {list(CONTROL_KEYS)}")
         self.pacer.force()  # every change goes out at once
+        return target_id
 
-    def _submit_target(self, payload: bytes, wall_s: float) -> None:
+    def _submit_target(self, payload: bytes, wall_s: float) -> str:
         if len(self.cameras) < 2:
             raise InvalidInputError("target refused: the camera info of both cameras has not arrived yet")
         self._last_id_ns = max(round(wall_s * 1e9), self._last_id_ns + 1)
@@ -169,6 +186,7 @@ class ServoCore:
             self._activate(request)  # the controller may still refuse it: then nothing changed
         self.mission.submit(request)
         self.followers.start(request, self.controller.cameras if self.controller else None)
+        return request.id
 
     def _start_active(self) -> bool:
         """Activate the mission's active target, now that its turn came (after an arrival,

@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 
 from qpservo.camera import PinholeCamera
 from qpservo.control.controller import Command
-from qpservo.messages import Image, JointState, ServiceStatus, TargetRequest
+from qpservo.messages import Image, JointState, ServiceStatus, TargetReply, TargetRequest
 
 CONTROL_KEYS = ("target", "gripper", "stop", "resume")
 
@@ -29,10 +29,12 @@ class FramePair:
 
 @dataclass(frozen=True)
 class Control:
-    """A control message as it arrived: `key` one of `CONTROL_KEYS`, the raw payload."""
+    """A control message as it arrived: `key` one of `CONTROL_KEYS`, the raw payload, and
+    for a target sent as a query the node's `ticket` for the reply."""
 
     key: str
     payload: bytes
+    ticket: int | None = None
 
 
 @dataclass(frozen=True)
@@ -82,6 +84,7 @@ class Outputs:
         statuses: statuses that must go out before the command (each arrival).
         command: at most one joint command (one per frame pair).
         targets: the targets, when they changed this tick (`{ns}/queue`).
+        replies: per target sent as a query, its ticket and the answer.
     """
 
     rejections: list[tuple[str, str]] = field(default_factory=list)
@@ -89,3 +92,4 @@ class Outputs:
     statuses: list[ServiceStatus] = field(default_factory=list)
     command: JointCommand | None = None
     targets: Targets | None = None
+    replies: list[tuple[int, TargetReply]] = field(default_factory=list)

@@ -10,7 +10,9 @@ Keys (INTERFACE.md section 2) under `{ns}`: subscribed `camera/{left,right}/imag
 `camera/{left,right}/info` (also asked for at start), `joint_state`, `target`,
 `gripper`, `stop`, `resume`; published `command/joint_velocity` and/or
 `command/joint_acceleration` (`[service] command_output`), `command/gripper`,
-`status`, `errors`; queryables `config` (the active configuration) and `queue`:
+`status`, `errors`; queryables `config` (the active configuration), `target` (a target sent
+as a `get`, answered `{"accepted": true, "id", "queue": [ids]}` or `{"accepted": false,
+"reason"}` once the worker has taken it: INTERFACE v2) and `queue`:
 
     {ns}/queue -> {"active": TARGET | null, "queue": [TARGET, ...]}
 
@@ -23,6 +25,7 @@ snapshot the worker refreshes whenever the targets change.
 
 from __future__ import annotations
 
+import itertools
 import threading
 import time
 from collections.abc import Callable
@@ -63,8 +66,11 @@ class ServoNode:
         self._known_joints = robot.scalar_joints
         self.core = ServoCore(robot, config, detector_params(spec.extra.get("perception")), time.monotonic)
         self.inbox = Inbox()
-        self._queue_lock = threading.Lock()
+        self._replies_lock = threading.Lock()
         self._queue_reply = QueueReply(None, ()).encode()
+        self._pending: dict[int, zenoh.Query] = {}
+        """Targets sent as queries, by ticket, until the worker answers them."""
+        self._tickets = itertools.count()
         out = config.service.command_output
         self._command_pubs = {
             field_name: session.declare_publisher(f"{ns}/command/joint_{field_name}", encoding=JSON,
@@ -85,7 +91,8 @@ class ServoNode:
         }
         self._subscribers = [session.declare_subscriber(f"{ns}/{key}", cb) for key, cb in subscriptions.items()]
         self._queryables = [session.declare_queryable(f"{ns}/config", self._answer_config),
-                            session.declare_queryable(f"{ns}/queue", self._answer_queue)]
+                            session.declare_queryable(f"{ns}/queue", self._answer_queue),
+                            session.declare_queryable(f"{ns}/target", self._on_target_query)]
         self._request_camera_info()
 
     # ----------------------------------------------------------------- callbacks
@@ -123,11 +130,20 @@ class ServoNode:
     def _on_control(self, key: str) -> Callback:
         return lambda sample: self.inbox.put_control(Control(key, sample.payload.to_bytes()))
 
+    def _on_target_query(self, query: zenoh.Query) -> None:
+        """A target sent as a `get`: queued like a put, answered by the worker once the core
+        accepted or refused it (the query is kept until then, and finalised with `drop`)."""
+        ticket = next(self._tickets)
+        with self._replies_lock:
+            self._pending[ticket] = query
+        payload = query.payload.to_bytes() if query.payload is not None else b""
+        self.inbox.put_control(Control("target", payload, ticket))
+
     def _answer_config(self, query: zenoh.Query) -> None:
         query.reply(f"{self.ns}/config", encode({"robot": self.spec.name, **self.config.to_dict()}), encoding=JSON)
 
     def _answer_queue(self, query: zenoh.Query) -> None:
-        with self._queue_lock:
+        with self._replies_lock:
             reply = self._queue_reply
         query.reply(f"{self.ns}/queue", reply, encoding=JSON)
 
@@ -162,10 +178,16 @@ class ServoNode:
             self._status_pub.put(status.encode())
         if out.command is not None:
             self._publish_command(out.command)
+        for ticket, answer in out.replies:
+            with self._replies_lock:
+                query = self._pending.pop(ticket, None)
+            if query is not None:
+                query.reply(f"{self.ns}/target", answer.encode(), encoding=JSON)
+                query.drop()
         if out.targets is not None:
-            reply = QueueReply(out.targets.active, tuple(out.targets.queue)).encode()
-            with self._queue_lock:
-                self._queue_reply = reply
+            listing = QueueReply(out.targets.active, tuple(out.targets.queue)).encode()
+            with self._replies_lock:
+                self._queue_reply = listing
 
     def _publish_command(self, joint_command: JointCommand) -> None:
         """Put the command on every configured key, stamped now [s, monotonic]."""
