@@ -16,12 +16,14 @@ import importlib
 import json
 import platform
 import time
+import warnings
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 import mink
 import numpy as np
+from qpsolvers.warnings import SparseConversionWarning
 
 from qpservo.config import ControllerConfig
 from qpservo.control.controller import Controller, Observation, StereoTarget
@@ -126,7 +128,9 @@ def _time_mink_solve_ik(controller: Controller, solver: str) -> float | None:
     if qp is None:
         return None
     t0 = time.perf_counter()
-    with contextlib.suppress(mink.NoSolutionFound):
+    with contextlib.suppress(mink.NoSolutionFound), warnings.catch_warnings():
+        # the peer as a user runs it: qpsolvers converts the dense matrices for OSQP and says so
+        warnings.simplefilter("ignore", SparseConversionWarning)
         mink.solve_ik(
             controller.robot.configuration, qp.tasks, controller.dt_s, solver, damping=1e-9,
             limits=qp.limits, constraints=list(qp.constraints) or None,
