@@ -128,7 +128,12 @@ class TargetRequest:
 
 def decode_target(payload: bytes, image_sizes: Sequence[tuple[int, int]], default_id: str) -> TargetRequest:
     """Decode `{ns}/target`; `image_sizes` are (width, height) of the left and right images."""
-    message = decode_json(payload)
+    return target_from_message(decode_json(payload), image_sizes, default_id)
+
+
+def target_from_message(message: dict[str, Any], image_sizes: Sequence[tuple[int, int]],
+                        default_id: str) -> TargetRequest:
+    """A target from its parsed JSON object, checked as `decode_target` checks it."""
     pixels = []
     for side, (width, height) in zip(("left", "right"), image_sizes, strict=True):
         uv = number_list(message, side, 2)
@@ -149,10 +154,11 @@ def decode_target(payload: bytes, image_sizes: Sequence[tuple[int, int]], defaul
 
 
 def encode_target(request: TargetRequest) -> bytes:
-    return encode(_target_dict(request))
+    return encode(target_to_message(request))
 
 
-def _target_dict(request: TargetRequest) -> dict[str, Any]:
+def target_to_message(request: TargetRequest) -> dict[str, Any]:
+    """The `{ns}/target` JSON object of a target (`angle_deg` only when it has one)."""
     message: dict[str, Any] = {
         "id": request.id,
         "left": list(request.left_px),
@@ -206,8 +212,8 @@ class QueueReply:
 
     def encode(self) -> bytes:
         """`{"active": TARGET|null, "queue": [TARGET, ...]}`, each TARGET as `encode_target`."""
-        return encode({"active": _target_dict(self.active) if self.active is not None else None,
-                       "queue": [_target_dict(t) for t in self.queue]})
+        return encode({"active": target_to_message(self.active) if self.active is not None else None,
+                       "queue": [target_to_message(t) for t in self.queue]})
 
     @classmethod
     def decode(cls, payload: bytes, image_sizes: Sequence[tuple[int, int]] | None = None) -> QueueReply:
@@ -223,7 +229,7 @@ class QueueReply:
             raise InvalidInputError("every target of a queue reply must be an object with an id")
 
         def target(t: dict[str, Any]) -> TargetRequest:
-            return decode_target(encode(t), sizes, default_id=t["id"])
+            return target_from_message(t, sizes, default_id=t["id"])
 
         return cls(target(active) if active is not None else None, tuple(target(t) for t in queue))
 

@@ -193,11 +193,6 @@ class Controller:
         }
         return (self.velocity_limit, acceleration, self.position_limit), boxes
 
-    def joint_velocity_box(self) -> Box:
-        """The box the next command is clipped to, from the last command at the model's
-        configuration: the intersection of the velocity, acceleration and position boxes [rad/s]."""
-        return intersect_boxes(self.joint_limits(self._last_velocity())[1].values())
-
     # ---------------------------------------------------------------- commands
     def brake(self) -> Command:
         """A command slowing the last one toward zero at the acceleration limit, without a

@@ -201,7 +201,12 @@ class ServoNode:
         self._error_pub.put(encode_error(time.time(), f"{self.ns}/{key}", reason))
 
     def close(self) -> None:
-        """Undeclare every subscriber, queryable and publisher (before the session closes)."""
+        """Undeclare every subscriber, queryable and publisher (before the session closes);
+        targets sent as queries and not yet answered are finalised unanswered."""
+        with self._replies_lock:
+            pending, self._pending = list(self._pending.values()), {}
+        for query in pending:
+            query.drop()
         entities: list[Any] = [*self._subscribers, *self._queryables, *self._command_pubs.values(),
                                self._gripper_pub, self._status_pub, self._error_pub]
         for entity in entities:

@@ -17,7 +17,7 @@ from typing import Any
 import zenoh
 
 from qpservo.errors import InvalidInputError
-from qpservo.messages import MAX_IMAGE_SIDE_PX, QueueReply, ServiceStatus, TargetRequest
+from qpservo.messages import MAX_IMAGE_SIDE_PX, QueueReply, ServiceStatus, TargetRequest, target_to_message
 from qpservo_clients.ui.hub import Hub
 
 QUEUE_QUERY_TIMEOUT_S = 1.0
@@ -27,16 +27,8 @@ Ids = tuple[str | None, tuple[str, ...]]
 
 
 def describe(request: TargetRequest) -> dict[str, Any]:
-    """The page's JSON view of a target."""
-    return {
-        "id": request.id,
-        "left": list(request.left_px),
-        "right": list(request.right_px),
-        "angle_deg": request.angle_deg,
-        "mode": request.mode,
-        "on_arrival": request.on_arrival,
-        "tolerance_px": request.tolerance_px,
-    }
+    """The page's JSON view of a target: its wire form, `angle_deg` always present (null: none)."""
+    return {**target_to_message(request), "angle_deg": request.angle_deg}
 
 
 def page_listing(status: ServiceStatus | None, known: dict[str, TargetRequest]) -> dict[str, Any]:
