@@ -193,6 +193,9 @@ def save(page: Any, name: str) -> Path:
 
 # ---------------------------------------------------------------------- tests
 def test_two_clicks_and_go_make_the_arm_converge_on_the_page(page: Any, truth: Truth) -> None:
+    deadline = time.monotonic() + 5.0  # one CI run caught a view at spread 6.5 on its first frames (19 drawn)
+    while not (image_spread(page, "left") > 10 and image_spread(page, "right") > 10) and time.monotonic() < deadline:
+        time.sleep(0.1)
     assert image_spread(page, "left") > 10 and image_spread(page, "right") > 10, "views are blank"
     assert state_on_page(page) in ("idle", "halted"), "no live state, or the arm is already at a target"
     marker = truth.get()["objects"]["ball"]["marker_px"]
