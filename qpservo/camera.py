@@ -23,6 +23,9 @@ import numpy as np
 
 from qpservo.errors import InvalidCameraError
 
+SIDES = ("left", "right")
+"""The two cameras of a stereo pair, in the order every list of them follows."""
+
 MIN_DEPTH_M = 1e-3
 """Points closer than this to the image plane (or behind it) cannot be projected."""
 

@@ -353,6 +353,10 @@ SERVICE_STATES = ("idle", "servoing", "converged", "grasping", "halted", "fault"
 MAX_QUEUE_IDS = 4096
 
 
+PixelPair = tuple[tuple[float, float], tuple[float, float]]
+"""Two pixels (u, v) [px]: a target's in the left and right image, or two fingertips."""
+
+
 @dataclass(frozen=True)
 class QPStatus:
     """The `qp` field of a status: the solver, its time this frame [us], the active limits."""
@@ -374,7 +378,9 @@ class ServiceStatus:
     the queued targets, in order, behind `target_id` (the wire also carries their count
     as `queue`). `target_px` is the target's pixel in each image this frame (the click,
     or where the service followed it). `stages_ms` splits `latency_ms` (the frame's
-    arrival to its command being published).
+    arrival to its command being published). `fingertips_px` are the fingertip marker
+    pixels the service found in each image of that frame (`[[u, v], [u, v]]`, or None
+    where the gripper was not found), reported whether or not a target is active.
     """
 
     stamp: float
@@ -389,7 +395,8 @@ class ServiceStatus:
     frame_stamp: float | None = None
     latency_ms: float | None = None
     stages_ms: dict[str, float] = field(default_factory=dict)
-    target_px: tuple[tuple[float, float], tuple[float, float]] | None = None
+    target_px: PixelPair | None = None
+    fingertips_px: tuple[PixelPair | None, PixelPair | None] | None = None
     qp: QPStatus = QPStatus("")
 
     @property
@@ -399,7 +406,7 @@ class ServiceStatus:
 
     def to_dict(self) -> dict[str, Any]:
         """The wire form (INTERFACE.md section 2, plus `queue_ids`, `frame_stamp`,
-        `latency_ms`, `stages_ms` and `target_px`)."""
+        `latency_ms`, `stages_ms`, `target_px` and `fingertips_px`)."""
         return {
             "stamp": self.stamp,
             "state": self.state,
@@ -414,7 +421,10 @@ class ServiceStatus:
             "frame_stamp": self.frame_stamp,
             "latency_ms": self.latency_ms,
             "stages_ms": dict(self.stages_ms),
-            "target_px": [list(p) for p in self.target_px] if self.target_px is not None else None,
+            "target_px": _pixel_pair_wire(self.target_px),
+            "fingertips_px": ({"left": _pixel_pair_wire(self.fingertips_px[0]),
+                               "right": _pixel_pair_wire(self.fingertips_px[1])}
+                              if self.fingertips_px is not None else None),
             "qp": {"solver": self.qp.solver, "solve_us": self.qp.solve_us, "active": list(self.qp.active)},
         }
 
@@ -440,13 +450,9 @@ class ServiceStatus:
         qp = message.get("qp") or {}
         if not isinstance(qp, dict):
             raise InvalidInputError(f"qp must be an object, got {type(qp).__name__}")
-        target_px = None
-        if message.get("target_px") is not None:
-            pair = message["target_px"]
-            if not isinstance(pair, list) or len(pair) != 2:
-                raise InvalidInputError("target_px must be [[u, v], [u, v]]")
-            left, right = (number_list({"target_px": p}, "target_px", 2) for p in pair)
-            target_px = ((float(left[0]), float(left[1])), (float(right[0]), float(right[1])))
+        tips = message.get("fingertips_px")
+        if tips is not None and (not isinstance(tips, dict) or set(tips) != {"left", "right"}):
+            raise InvalidInputError("fingertips_px must be {left: [[u, v], [u, v]] | null, right: ...}")
         return cls(
             stamp=number(message, "stamp"),
             state=state,
@@ -460,13 +466,29 @@ class ServiceStatus:
             frame_stamp=_optional_number(message, "frame_stamp"),
             latency_ms=_optional_number(message, "latency_ms"),
             stages_ms={k: number(stages, k) for k in stages if stages[k] is not None},
-            target_px=target_px,
+            target_px=_pixel_pair(message, "target_px"),
+            fingertips_px=(_pixel_pair(tips, "left"), _pixel_pair(tips, "right")) if tips is not None else None,
             qp=QPStatus(
                 solver=_optional_string(qp, "solver") or "",
                 solve_us=_optional_number(qp, "solve_us") or 0.0,
                 active=_string_list(qp, "active", MAX_QUEUE_IDS),
             ),
         )
+
+
+def _pixel_pair(message: dict[str, Any], key: str) -> PixelPair | None:
+    """`message[key]` as `[[u, v], [u, v]]` (None when absent or null)."""
+    pair = message.get(key)
+    if pair is None:
+        return None
+    if not isinstance(pair, list) or len(pair) != 2:
+        raise InvalidInputError(f"{key} must be [[u, v], [u, v]], got {pair!r:.60}")
+    first, second = (number_list({key: p}, key, 2) for p in pair)
+    return (float(first[0]), float(first[1])), (float(second[0]), float(second[1]))
+
+
+def _pixel_pair_wire(pair: PixelPair | None) -> list[list[float]] | None:
+    return [list(p) for p in pair] if pair is not None else None
 
 
 def _optional_number(message: dict[str, Any], key: str) -> float | None:

@@ -17,6 +17,8 @@ import zenoh
 from qpservo.errors import InvalidConfigError
 
 DEFAULT_ENDPOINT = "tcp/127.0.0.1:7447"
+JSON = zenoh.Encoding.APPLICATION_JSON
+"""The encoding of every control message."""
 
 
 def add_zenoh_arguments(parser: argparse.ArgumentParser) -> None:

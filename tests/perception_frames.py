@@ -17,9 +17,9 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 import mujoco
 import numpy as np
 
+from qpservo.camera import SIDES
 from qpservo.geometry import wrap_line_angle
 from qpservo.perception.gripper import GripperDetection, feature_from_fingertips
-from qpservo_sim.stereo_rig import STEREO
 from qpservo_sim.world import World
 
 NOMINAL_Q = np.array([0.0, -0.3, 0.0, -2.2, 0.0, 1.9, 0.785])
@@ -48,16 +48,16 @@ class FrameSource:
             spheres = [g for g in range(m.ngeom) if m.geom_bodyid[g] == body
                        and m.geom_type[g] == mujoco.mjtGeom.mjGEOM_SPHERE]
             self.marker_geoms.append(spheres[0])
-        cam = m.camera(STEREO[0]).id
+        cam = m.camera(SIDES[0]).id
         w, h = (int(v) for v in m.cam_resolution[cam])
         self.seg = mujoco.Renderer(m, height=h, width=w)
         self.seg.enable_segmentation_rendering()
 
     def capture(self) -> Frame:
         truth = self.world.truth()["fingertips"]
-        tips = np.array([[truth[s]["px"][c] for s in self.sites] for c in STEREO], float)
+        tips = np.array([[truth[s]["px"][c] for s in self.sites] for c in SIDES], float)
         vis = np.zeros((2, 2))
-        for ci, (c, cam) in enumerate(zip(STEREO, self.cameras, strict=True)):
+        for ci, (c, cam) in enumerate(zip(SIDES, self.cameras, strict=True)):
             self.seg.update_scene(self.world.data, camera=c)
             seg = self.seg.render()
             is_geom = seg[:, :, 1] == int(mujoco.mjtObj.mjOBJ_GEOM)
@@ -86,7 +86,7 @@ class FrameSource:
         `distance_m` before it; `clear_occluder` puts it back."""
         adr = self._object_qpos_adr()
         self._object_home = self.world.data.qpos[adr : adr + 3].copy()
-        eye = self.world.stereo.T_world_cam(STEREO[camera])[:3, 3]
+        eye = self.world.stereo.T_world_cam(SIDES[camera])[:3, 3]
         p = self.world.site_world(self.sites[site])
         ray = (p - eye) / np.linalg.norm(p - eye)
         self.world.data.qpos[adr : adr + 3] = p - distance_m * ray

@@ -14,10 +14,9 @@ from typing import Any
 import numpy as np
 import zenoh
 
-from qpservo.camera import PinholeCamera
+from qpservo.camera import SIDES, PinholeCamera
 from qpservo.transport import make_config
 from qpservo_sim.node import NodeConfig, SimNode
-from qpservo_sim.stereo_rig import STEREO
 from qpservo_sim.world import World
 
 NAME = "simtest"
@@ -73,7 +72,7 @@ class SimClient:
         self._cond = threading.Condition()
         self._subs = [
             *(session.declare_subscriber(f"{NS}/camera/{s}/image", self._on_image(s))
-              for s in STEREO),
+              for s in SIDES),
             session.declare_subscriber(f"{NS}/joint_state", self._on_json("joint_state")),
             session.declare_subscriber(f"{NS}/sim/truth", self._on_json("truth")),
             session.declare_subscriber(f"{NS}/errors", self._on_error),

@@ -13,13 +13,14 @@ import cv2
 import numpy as np
 import pytest
 import zenoh
+from stack_helpers import click_above_ball, sim_truth, wait_for
 
 from qpservo.messages import ServiceStatus, encode, encode_joint_state, image_attachment
 from qpservo_clients.client import ServoClient
 from qpservo_clients.launch import Stack
 from qpservo_clients.report import results
 from qpservo_clients.scenarios import SCENARIOS, Scenario, Step
-from qpservo_clients.scripted import click_pixels, query_cameras, run_scenario
+from qpservo_clients.scripted import run_scenario
 from qpservo_sim.world import World
 
 pytestmark = pytest.mark.slow
@@ -70,28 +71,6 @@ def test_the_status_after_the_last_arrival_of_an_angle_target_is_in_degrees() ->
     assert all(s.error == arrival.error for s in converged[1:]), [s.error for s in converged[:3]]
 
 
-def _truth(client: ServoClient) -> dict[str, Any]:
-    truth: dict[str, Any] = {}
-    sub = client.session.declare_subscriber("qpservo/panda/sim/truth",
-                                            lambda s: truth.update(json.loads(s.payload.to_bytes())))
-    _wait(lambda: "objects" in truth, 20)
-    sub.undeclare()
-    return truth
-
-
-def _click_above_ball(client: ServoClient, lift_m: float) -> tuple[tuple[float, float], tuple[float, float]]:
-    cameras = query_cameras(client.session, "qpservo/panda", 10.0)
-    left, right = click_pixels(_truth(client), cameras, Step("ball", lift_m=lift_m), np.random.default_rng(0))
-    return (left[0], left[1]), (right[0], right[1])
-
-
-def _wait(predicate: Any, timeout_s: float) -> None:
-    deadline = time.monotonic() + timeout_s
-    while not predicate():
-        assert time.monotonic() < deadline, "timed out"
-        time.sleep(0.005)
-
-
 def test_stale_images_halt_within_0_3_s_and_motion_resumes() -> None:
     with Stack() as stack:
         sim = stack.start("sim", ["sim", "panda", "--scene", "ball-1"])  # real time
@@ -103,7 +82,7 @@ def test_stale_images_halt_within_0_3_s_and_motion_resumes() -> None:
                 lambda s: commands.append((time.monotonic(), json.loads(s.payload.to_bytes())["velocity"])),
             )
             client.wait_until(lambda s: s.state == "idle", 60)
-            left, right = _click_above_ball(client, 0.2)  # free space: nothing to bump into
+            left, right = click_above_ball(client, 0.2)  # free space: nothing to bump into
             client.send_target(left, right)
             client.wait_until(lambda s: s.state == "servoing" and s.error_norm_px > 50, 10)
             frozen_at = time.monotonic()
@@ -112,7 +91,7 @@ def test_stale_images_halt_within_0_3_s_and_motion_resumes() -> None:
             halted_after_s = time.monotonic() - frozen_at
             assert halted.reason == "stale_images"
             assert halted_after_s <= 0.3
-            _wait(lambda: commands and commands[-1][0] > frozen_at and max(map(abs, commands[-1][1])) == 0.0, 1.0)
+            wait_for(lambda: commands and commands[-1][0] > frozen_at and max(map(abs, commands[-1][1])) == 0.0, 1.0)
             assert commands[-1][0] - frozen_at <= 0.5, "zero velocity soon after the halt"
             os.kill(sim.pid, signal.SIGCONT)
             client.wait_until(lambda s: s.state == "servoing", 3.0)
@@ -250,7 +229,7 @@ def test_hostile_input_is_rejected_one_error_each_and_service_keeps_working() ->
             assert all(isinstance(e["reason"], str) and e["reason"] for e in errors)
             # nothing crashed: a valid target still converges
             stack.check_alive()
-            marker = _truth(client)["objects"]["ball"]["marker_px"]
+            marker = sim_truth(client)["objects"]["ball"]["marker_px"]
             target_id = client.send_target(marker["left"], marker["right"])
             final = client.wait_until(lambda s: s.target_id == target_id and s.state == "converged", 60)
             assert final.error_norm_px <= 2.0 * math.sqrt(2)

@@ -20,10 +20,9 @@ import pytest
 import zenoh
 from sim_harness import NS, SimClient, running_sim
 
-from qpservo.camera import PinholeCamera
+from qpservo.camera import SIDES, PinholeCamera
 from qpservo.messages import MAX_JSON_BYTES
 from qpservo_sim.scene import list_scenes, load_scene
-from qpservo_sim.stereo_rig import STEREO
 
 ARM = [f"joint{i}" for i in range(1, 8)]
 PANDA_SCENES = [s for s in list_scenes() if load_scene(s).robot.name == "panda"]
@@ -77,7 +76,7 @@ def test_scene_loads_and_camera_info_matches_rendering(
     router_endpoint: str, client: SimClient, scene: str
 ) -> None:
     with running_sim(router_endpoint, scene=scene):
-        cameras = {side: client.camera(side) for side in STEREO}
+        cameras = {side: client.camera(side) for side in SIDES}
         _, frame = client.wait_frame()
     truth = frame.truth
     assert truth is not None
@@ -124,7 +123,7 @@ def run_lockstep_script(endpoint: str, client: SimClient, frames: int) -> list[s
             assert state is not None
             h = hashlib.sha256(json.dumps([state["position"], state["velocity"],
                                            frame.truth]).encode())
-            for side in STEREO:
+            for side in SIDES:
                 h.update(frame.images[side].tobytes())
             digests.append(h.hexdigest())
             qdot = [0.4 * math.sin(0.2 * k + j) for j in range(7)]
@@ -239,7 +238,7 @@ def test_calibration_error_has_the_given_size_and_renders_true(
     with running_sim(router_endpoint) as node:
         true_cams = node.world.camera_models()
     with running_sim(router_endpoint, calib_error_mm=20.0, calib_error_deg=2.0, seed=7):
-        published = [client.camera(side) for side in STEREO]
+        published = [client.camera(side) for side in SIDES]
         _, frame = client.wait_frame()
     for true_cam, cam in zip(true_cams, published, strict=True):
         T_err = np.linalg.inv(true_cam.T_parent_cam) @ cam.T_parent_cam
@@ -248,7 +247,7 @@ def test_calibration_error_has_the_given_size_and_renders_true(
         assert angle_deg == pytest.approx(2.0)
         assert np.allclose(cam.K, true_cam.K)
     # truth pixels stay those of the true cameras
-    for side, true_cam in zip(STEREO, true_cams, strict=True):
+    for side, true_cam in zip(SIDES, true_cams, strict=True):
         assert np.allclose(frame.truth["tcp_px"][side],
                            project_world(true_cam, frame.truth["tcp_world"]))
 
@@ -323,7 +322,7 @@ def test_cli_snapshot_writes_both_views(tmp_path: Path) -> None:
     assert out.returncode == 0, out.stderr
     import cv2
 
-    for side in STEREO:
+    for side in SIDES:
         image = cv2.imread(str(tmp_path / f"ball-2_{side}.png"))
         assert image is not None and image.shape == (480, 640, 3)
         assert yellow_mask(image[..., ::-1]).sum() > 40

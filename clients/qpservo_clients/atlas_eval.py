@@ -36,13 +36,13 @@ from typing import Any
 
 import numpy as np
 
+from qpservo.camera import SIDES
 from qpservo.control.features import wrap_line_angle
 from qpservo.messages import ServiceStatus
 from qpservo_clients.report import REACHED_STATES, per_camera_errors, write_report
 from qpservo_clients.scenarios import SCENARIOS, Scenario
 from qpservo_clients.scripted import RunRecord, run_scenario
 
-SIDES = ("left", "right")
 MAX_SSE_PX = 3.0
 START_SPREAD_RAD = np.array([0.3, 0.25, 0.3, 0.3, 0.4, 0.4, 0.4])
 """Half-widths of the uniform random starting arm configuration around the scene's [rad]."""

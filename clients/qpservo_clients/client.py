@@ -35,9 +35,8 @@ from qpservo.messages import (
     encode_target,
     encode_trigger,
 )
-from qpservo.transport import make_config, namespace
+from qpservo.transport import JSON, make_config, namespace
 
-JSON = zenoh.Encoding.APPLICATION_JSON
 ERRORS_KEPT = 10000
 LOG = logging.getLogger(__name__)
 TARGET_REPLY_TIMEOUT_S = 2.0

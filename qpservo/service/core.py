@@ -18,7 +18,7 @@ from collections.abc import Callable, Mapping, Sequence
 
 import numpy as np
 
-from qpservo.camera import PinholeCamera
+from qpservo.camera import SIDES, PinholeCamera
 from qpservo.config import Config
 from qpservo.control.controller import Command, Controller, Observation, StereoTarget
 from qpservo.control.status import StatusCode
@@ -39,10 +39,9 @@ from qpservo.service.following import Followers
 from qpservo.service.joint_filter import rolling_average
 from qpservo.service.mission import Mission, ServiceState, State
 from qpservo.service.observing import FrameObserver
-from qpservo.service.reporting import FrameReport, StatusPacer, service_status
+from qpservo.service.reporting import FrameReport, StatusPacer, fingertips_report, service_status
 from qpservo.service.staleness import images_stale, joint_state_stale
 
-SIDES = ("left", "right")
 FINGER_STILL_M_S = 0.005
 """Finger speed below which a gripper action counts as settled [m/s or rad/s]."""
 HALT_REASONS = {StatusCode.UNREACHABLE: "unreachable", StatusCode.FEATURE_LOST: "feature_lost",
@@ -223,12 +222,15 @@ class ServoCore:
         self._answered = (frame.arrival_mono_s, None, {})
         if self.controller is None:
             return self.brake()
+        detections = self.observer.detect(frame)
+        self.frame.fingertips_px = fingertips_report(detections)
         joint_state = self._joint_state
         if joint_state is None or joint_state_stale(joint_state, self._joint_state_mono_s, left.seq, inputs.mono_s,
                                                     self.config.service.stale_timeout_s):
             self.state = ServiceState(State.HALTED, "stale_joint_state")
             return self.controller.brake()
-        observation, followed = self.observer.observe(frame, joint_state, self.mission, self.controller.cameras)
+        observation, followed = self.observer.observe(frame, detections, joint_state, self.mission,
+                                                      self.controller.cameras)
         if followed is not None and self.controller.target is not None:
             left_px, right_px = ((float(p[0]), float(p[1])) for p in followed)
             self.frame.target_px = (left_px, right_px)

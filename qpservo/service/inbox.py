@@ -11,12 +11,11 @@ from __future__ import annotations
 import threading
 from collections import deque
 
-from qpservo.camera import PinholeCamera
+from qpservo.camera import SIDES, PinholeCamera
 from qpservo.messages import Image, JointState
 from qpservo.service.events import Control, FramePair, Inputs
 from qpservo.service.pairing import pick_pair
 
-SIDES = ("left", "right")
 IMAGES_KEPT = 4
 CONTROLS_KEPT = 4096
 

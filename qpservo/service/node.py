@@ -28,11 +28,12 @@ from __future__ import annotations
 import itertools
 import threading
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from typing import Any
 
 import zenoh
 
+from qpservo.camera import SIDES, PinholeCamera
 from qpservo.config import Config
 from qpservo.errors import InvalidInputError
 from qpservo.messages import (
@@ -49,17 +50,19 @@ from qpservo.perception.gripper import detector_params
 from qpservo.robot import RobotModel, RobotSpec
 from qpservo.service.core import ServoCore
 from qpservo.service.events import CONTROL_KEYS, Control, JointCommand, Outputs
-from qpservo.service.inbox import SIDES, Inbox
-from qpservo.transport import namespace
+from qpservo.service.inbox import Inbox
+from qpservo.transport import JSON, namespace
 
-JSON = zenoh.Encoding.APPLICATION_JSON
 Callback = Callable[[zenoh.Sample], None]
 
 
 class ServoNode:
     """One robot's servo service on an open Zenoh session (see the module docstring)."""
 
-    def __init__(self, session: zenoh.Session, spec: RobotSpec, config: Config, name: str) -> None:
+    def __init__(self, session: zenoh.Session, spec: RobotSpec, config: Config, name: str,
+                 camera_infos: Mapping[str, PinholeCamera] | None = None) -> None:
+        """`camera_infos`: the cameras to use (`qpservo serve --camera-info`) instead of the
+        published `camera/*/info`, which is then neither subscribed to nor asked for."""
         self.session, self.spec, self.config = session, spec, config
         self.ns = ns = namespace(name)
         robot = RobotModel(spec)
@@ -85,7 +88,7 @@ class ServoNode:
         )
         subscriptions: dict[str, Callback] = {
             **{f"camera/{side}/image": self._on_image(side) for side in SIDES},
-            **{f"camera/{side}/info": self._on_info(side) for side in SIDES},
+            **({} if camera_infos else {f"camera/{side}/info": self._on_info(side) for side in SIDES}),
             "joint_state": self._on_joint_state,
             **{key: self._on_control(key) for key in CONTROL_KEYS},
         }
@@ -93,7 +96,11 @@ class ServoNode:
         self._queryables = [session.declare_queryable(f"{ns}/config", self._answer_config),
                             session.declare_queryable(f"{ns}/queue", self._answer_queue),
                             session.declare_queryable(f"{ns}/target", self._on_target_query)]
-        self._request_camera_info()
+        if camera_infos:
+            for side in SIDES:
+                self.inbox.put_info(side, camera_infos[side])
+        else:
+            self._request_camera_info()
 
     # ----------------------------------------------------------------- callbacks
     def _on_image(self, side: str) -> Callback:

@@ -13,7 +13,7 @@ import numpy as np
 from qpservo.camera import PinholeCamera
 from qpservo.control.controller import Observation
 from qpservo.messages import JointState
-from qpservo.perception.gripper import DetectorParams
+from qpservo.perception.gripper import DetectorParams, GripperDetection
 from qpservo.perception.tracker import GripperTracker
 from qpservo.service.events import FramePair
 from qpservo.service.following import Followers
@@ -27,12 +27,16 @@ class FrameObserver:
         self.trackers = (GripperTracker(detector), GripperTracker(detector))
         self.followers = followers
 
-    def observe(self, frame: FramePair, joint_state: JointState, mission: Mission,
-                cameras: Sequence[PinholeCamera]) -> tuple[Observation, list[np.ndarray] | None]:
-        """The observation of this frame, and where the current target is in each image
-        (None when it is not followed this frame)."""
+    def detect(self, frame: FramePair) -> list[GripperDetection]:
+        """The gripper in each image of `frame` (left, right)."""
         images = (frame.left.pixels, frame.right.pixels)
-        detections = [tracker.update(image) for tracker, image in zip(self.trackers, images, strict=True)]
+        return [tracker.update(image) for tracker, image in zip(self.trackers, images, strict=True)]
+
+    def observe(self, frame: FramePair, detections: Sequence[GripperDetection], joint_state: JointState,
+                mission: Mission, cameras: Sequence[PinholeCamera]) -> tuple[Observation, list[np.ndarray] | None]:
+        """The observation of this frame given its `detections`, and where the current target
+        is in each image (None when it is not followed this frame)."""
+        images = (frame.left.pixels, frame.right.pixels)
         followed = self.followers.update(images, detections, joint_state, mission, cameras)
         observation = Observation(joint_state.names, joint_state.position, joint_state.velocity,
                                   (detections[0].fingertips_px, detections[1].fingertips_px))

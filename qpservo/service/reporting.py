@@ -7,16 +7,15 @@ The status `error` is the controller's `s - s*` with each angle in degrees: 4 en
 from __future__ import annotations
 
 import math
-from collections.abc import Hashable
+from collections.abc import Hashable, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from qpservo.control.controller import ControllerStatus
-from qpservo.messages import QPStatus, ServiceStatus
+from qpservo.messages import PixelPair, QPStatus, ServiceStatus
+from qpservo.perception.gripper import GripperDetection
 from qpservo.service.mission import Mission, ServiceState, State
-
-PixelPair = tuple[tuple[float, float], tuple[float, float]]
 
 
 @dataclass
@@ -30,6 +29,8 @@ class FrameReport:
         target_px: the target's pixel in each image (the click, or where it was followed).
         latency_ms: the last answered frame's arrival to its command being published.
         stages_ms: where that went: `wait`, `perception`, `control`, `publish`.
+        fingertips_px: the fingertip markers found in each image of the frame (None where
+            the gripper was not found; None for both before the first observed frame).
     """
 
     seq: int | None = None
@@ -38,6 +39,18 @@ class FrameReport:
     target_px: PixelPair | None = None
     latency_ms: float | None = None
     stages_ms: dict[str, float] = field(default_factory=dict)
+    fingertips_px: tuple[PixelPair | None, PixelPair | None] | None = None
+
+
+def fingertips_report(detections: Sequence[GripperDetection]) -> tuple[PixelPair | None, PixelPair | None]:
+    """The fingertip marker pixels of each image's detection, as the status reports them."""
+    def pair(tips: np.ndarray | None) -> PixelPair | None:
+        if tips is None:
+            return None
+        (u0, v0), (u1, v1) = tips.tolist()
+        return (u0, v0), (u1, v1)
+
+    return pair(detections[0].fingertips_px), pair(detections[1].fingertips_px)
 
 
 def status_error(error: np.ndarray) -> tuple[float, ...]:
@@ -67,6 +80,7 @@ def service_status(wall_s: float, state: ServiceState, mission: Mission, frame: 
         latency_ms=frame.latency_ms,
         stages_ms=dict(frame.stages_ms),
         target_px=frame.target_px if status else None,
+        fingertips_px=frame.fingertips_px,
         qp=qp,
     )
 

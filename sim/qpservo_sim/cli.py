@@ -5,6 +5,7 @@ Examples:
     qpservo sim panda --scene pitcher-1 --lockstep
     qpservo sim panda --scene my_scene.toml --calib-error-mm 20 --calib-error-deg 2 --seed 3
     qpservo sim panda --scene all --snapshot shots/    # PNGs of both views, no Zenoh
+    qpservo sim panda --record run1/                   # also left.mkv, right.mkv, cameras.yaml
 """
 
 from __future__ import annotations
@@ -46,6 +47,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="publish camera poses off by this rotation")
     parser.add_argument("--hold-timeout", type=float, default=0.1, metavar="S",
                         help="hold still when no command arrived for this long (default 0.1 s)")
+    parser.add_argument("--record", type=Path, metavar="DIR",
+                        help="also write the published images as DIR/left.mkv and DIR/right.mkv (lossless), with "
+                             "their camera info (cameras.json, cameras.yaml) and per-frame truth (frames.jsonl)")
     parser.add_argument("--snapshot", type=Path, metavar="DIR",
                         help="write both views of the start pose as PNGs into DIR and exit")
     add_zenoh_arguments(parser)
@@ -83,7 +87,7 @@ def run(args: argparse.Namespace) -> int:
         signal.signal(signum, lambda *_: stop.set())
     world = World(scene, seed=args.seed)
     session = open_session(args)
-    node = SimNode(session, world, config)
+    node = SimNode(session, world, config, record=args.record)
     mode = "lockstep" if config.lockstep else "real time"
     print(f"qpservo sim: scene {scene.name} on {node.ns}/, {config.rate_hz:g} Hz, {mode}",
           file=sys.stderr, flush=True)

@@ -10,7 +10,7 @@ so runs repeat exactly. Gripper commands apply at the next physics chunk; in
 lockstep, one sent before frame k's motion command applies with it.
 
 Zenoh callbacks only decode into `_Inbox` and set an event; the loop thread owns
-the World. Camera info is published at 1 Hz and answered by queryables; resets
+the World. Camera info is published at 1 Hz and answered (`CameraInfoPublisher`); resets
 are queued by the `sim/reset` queryable and done between frames.
 
 Two clocks: `sim_time_s` (the World's physics time) stamps everything published, as a
@@ -25,26 +25,27 @@ import time
 from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 import zenoh
 
-from qpservo.camera import PinholeCamera
+from qpservo.camera import SIDES, PinholeCamera
+from qpservo.camera_publishing import CameraInfoPublisher
 from qpservo.errors import InvalidInputError
 from qpservo.messages import (
     JointCommand,
     decode_gripper,
     decode_joint_command,
-    encode_camera_info,
     encode_error,
     encode_reset_reply,
 )
-from qpservo.transport import namespace
+from qpservo.transport import JSON, namespace
 from qpservo_sim.calibration import perturb_camera
-from qpservo_sim.frame_publisher import JSON, FramePublisher
+from qpservo_sim.frame_publisher import FramePublisher
 from qpservo_sim.noise import JointStateNoise
-from qpservo_sim.stereo_rig import STEREO
+from qpservo_sim.recorder import StereoRecorder
 from qpservo_sim.world import World
 
 MAX_LAG_S = 0.25
@@ -130,9 +131,10 @@ class SimNode:
         session: an open Zenoh session (the caller closes it after `close()`).
         world: the World to run; the node owns it from the thread that calls `run`.
         config: rates, timeouts, namespace, calibration error.
+        record: where to write the published frames as files (`qpservo sim --record DIR`).
     """
 
-    def __init__(self, session: zenoh.Session, world: World, config: NodeConfig) -> None:
+    def __init__(self, session: zenoh.Session, world: World, config: NodeConfig, record: Path | None = None) -> None:
         self.session = session  # held: entities die with a collected session
         self.world = world
         self.config = config
@@ -142,14 +144,13 @@ class SimNode:
         rng = np.random.default_rng(config.seed)
         self.published_cameras: dict[str, PinholeCamera] = {
             side: perturb_camera(cam, config.calib_error_mm, config.calib_error_deg, rng)
-            for side, cam in zip(STEREO, world.camera_models(), strict=True)
+            for side, cam in zip(SIDES, world.camera_models(), strict=True)
         }
-        self._info = {side: encode_camera_info(cam) for side, cam in self.published_cameras.items()}
         ns, block = self.ns, zenoh.CongestionControl.BLOCK
-        self._frames = FramePublisher(session, ns, world, JointStateNoise(world.scene.joint_noise, config.seed))
-        self._info_pub = {
-            s: session.declare_publisher(f"{ns}/camera/{s}/info", encoding=JSON) for s in STEREO
-        }
+        self._recorder = StereoRecorder(record, self.published_cameras, config.rate_hz) if record else None
+        self._frames = FramePublisher(session, ns, world, JointStateNoise(world.scene.joint_noise, config.seed),
+                                      recorder=self._recorder)
+        self._info = CameraInfoPublisher(session, ns, self.published_cameras, config.info_period_s)
         self._error_pub = session.declare_publisher(f"{ns}/errors", encoding=JSON,
                                                     congestion_control=block)
         # One subscriber for every command key: Zenoh then runs its callbacks in arrival
@@ -161,11 +162,7 @@ class SimNode:
             f"{ns}/command/gripper": self._on_gripper,
         }
         self._subscriber = session.declare_subscriber(f"{ns}/command/**", self._on_command)
-        self._queryables = [
-            session.declare_queryable(f"{ns}/camera/{s}/info", self._answer_info(s)) for s in STEREO
-        ]
         self._reset_queryable = session.declare_queryable(f"{ns}/sim/reset")
-        self._next_info_mono_s = 0.0
         self._frame_mono_s = time.monotonic()
         self._applied: _Motion | None = None
 
@@ -190,14 +187,6 @@ class SimNode:
     def _on_gripper(self, payload: bytes) -> None:
         self._inbox.put_gripper(decode_gripper(payload))
 
-    def _answer_info(self, side: str) -> Callable[[zenoh.Query], None]:
-        key = f"{self.ns}/camera/{side}/info"
-
-        def callback(query: zenoh.Query) -> None:
-            query.reply(key, self._info[side], encoding=JSON)
-
-        return callback
-
     # -- the loop ------------------------------------------------------------------------
     def run(self, stop: threading.Event, max_frames: int | None = None) -> None:
         """Publish and step frames until `stop` is set (or `max_frames` were published).
@@ -210,7 +199,7 @@ class SimNode:
         published = 0
         while not stop.is_set() and (max_frames is None or published < max_frames):
             self._serve_resets()
-            self._publish_info()
+            self._info.tick(time.monotonic())
             self._frames.publish(self.seq)
             self._publish_errors()
             steps = max(1, round((published + 1) * steps_per_frame)
@@ -221,14 +210,6 @@ class SimNode:
             else:
                 self._advance_realtime(steps, stop)
             self.seq += 1
-
-    def _publish_info(self) -> None:
-        mono_s = time.monotonic()
-        if mono_s < self._next_info_mono_s:
-            return
-        self._next_info_mono_s = mono_s + self.config.info_period_s
-        for side, payload in self._info.items():
-            self._info_pub[side].put(payload)
 
     def _publish_errors(self) -> None:
         for key, reason in self._inbox.take_errors():
@@ -295,7 +276,9 @@ class SimNode:
     def close(self) -> None:
         """Undeclare everything this node declared."""
         self._frames.close()
-        entities: list[Any] = [*self._info_pub.values(), self._error_pub,
-                               self._subscriber, *self._queryables, self._reset_queryable]
+        if self._recorder is not None:
+            self._recorder.close()
+        self._info.close()
+        entities: list[Any] = [self._error_pub, self._subscriber, self._reset_queryable]
         for entity in entities:
             entity.undeclare()

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import cv2
 
-from qpservo_sim.stereo_rig import STEREO
+from qpservo.camera import SIDES
 from qpservo_sim.world import World
 
 
@@ -14,7 +14,7 @@ def save_snapshot(world: World, out_dir: Path) -> list[Path]:
     """Write `{scene}_{left,right}.png` of the world's current state into `out_dir`."""
     out_dir.mkdir(parents=True, exist_ok=True)
     paths = []
-    for side, image in zip(STEREO, world.render_stereo(), strict=True):
+    for side, image in zip(SIDES, world.render_stereo(), strict=True):
         path = out_dir / f"{world.scene.name}_{side}.png"
         if not cv2.imwrite(str(path), cv2.cvtColor(image, cv2.COLOR_RGB2BGR)):
             raise OSError(f"cannot write {path}")

@@ -21,10 +21,9 @@ import cv2
 import mujoco
 import numpy as np
 
-from qpservo.camera import PinholeCamera
+from qpservo.camera import SIDES, PinholeCamera
 from qpservo.errors import InvalidCameraError, RobotModelError
 
-STEREO = ("left", "right")
 R_MJCAM_OPTICAL = np.diag([1.0, -1.0, -1.0])
 """Optical frame axes in MuJoCo camera axes (a rotation by pi about x)."""
 
@@ -38,16 +37,16 @@ class StereoRig:
     """
 
     def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, encoding: str, scene: str) -> None:
-        for cam in STEREO:
+        for cam in SIDES:
             if mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, cam) < 0:
-                raise RobotModelError(f"scene {scene} needs cameras {STEREO}")
+                raise RobotModelError(f"scene {scene} needs cameras {SIDES}")
         self.model, self.data = model, data
         self.encoding = encoding
         self._renderer: mujoco.Renderer | None = None
 
     def camera_models(self) -> tuple[PinholeCamera, PinholeCamera]:
         """The TRUE (left, right) cameras: intrinsics and optical-frame pose in the parent."""
-        left, right = (self._camera_model(name) for name in STEREO)
+        left, right = (self._camera_model(name) for name in SIDES)
         return left, right
 
     def _camera_model(self, name: str) -> PinholeCamera:
@@ -75,7 +74,7 @@ class StereoRig:
     def project(self, p_world: np.ndarray) -> dict[str, list[float]]:
         """True pixels of a world point in each camera that sees it in front (else omitted)."""
         out = {}
-        for name, model in zip(STEREO, self.camera_models(), strict=True):
+        for name, model in zip(SIDES, self.camera_models(), strict=True):
             T = self.T_world_cam(name)
             p_cam = T[:3, :3].T @ (np.asarray(p_world) - T[:3, 3])
             try:
@@ -87,14 +86,14 @@ class StereoRig:
     @property
     def image_shape(self) -> tuple[int, ...]:
         """Shape of the delivered images: (H, W, 3) rgb8 or (H, W) mono8."""
-        width, height = (int(v) for v in self.model.cam_resolution[self.model.camera(STEREO[0]).id])
+        width, height = (int(v) for v in self.model.cam_resolution[self.model.camera(SIDES[0]).id])
         return (height, width, 3) if self.encoding == "rgb8" else (height, width)
 
     def render(self, camera: str, out: np.ndarray | None = None) -> np.ndarray:
         """RGB image (H, W, 3) uint8 of one camera, written into `out` when given (the
         renderer is made on first use)."""
         if self._renderer is None:
-            cam = self.model.camera(STEREO[0]).id
+            cam = self.model.camera(SIDES[0]).id
             width, height = (int(v) for v in self.model.cam_resolution[cam])
             self._renderer = mujoco.Renderer(self.model, height=height, width=width)
         self._renderer.update_scene(self.data, camera=camera)
@@ -102,7 +101,7 @@ class StereoRig:
 
     def render_stereo(self) -> tuple[np.ndarray, np.ndarray]:
         """The (left, right) RGB images, (H, W, 3) uint8."""
-        return self.render(STEREO[0]), self.render(STEREO[1])
+        return self.render(SIDES[0]), self.render(SIDES[1])
 
     def images(self, out: tuple[np.ndarray, np.ndarray] | None = None) -> tuple[np.ndarray, np.ndarray]:
         """The (left, right) images as the cameras deliver them: rgb8 (H, W, 3) or mono8 (H, W)
@@ -117,7 +116,7 @@ class StereoRig:
             return out
         if out is None:
             return self.render_stereo()
-        return self.render(STEREO[0], out[0]), self.render(STEREO[1], out[1])
+        return self.render(SIDES[0], out[0]), self.render(SIDES[1], out[1])
 
     def close(self) -> None:
         """Free the renderer's GL context."""

@@ -17,8 +17,8 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING, Any
 
+from qpservo.camera import SIDES
 from qpservo_sim.scene import MARKER_SITE, OBJECT_BODY
-from qpservo_sim.stereo_rig import STEREO
 
 if TYPE_CHECKING:
     from qpservo_sim.world import World
@@ -53,5 +53,5 @@ def ground_truth(world: World) -> dict[str, Any]:
         "tcp_px": project(tcp),
         "fingertips": fingertips,
         "objects": objects,
-        "cameras": {name: {"T_world_camera": world.stereo.T_world_cam(name).tolist()} for name in STEREO},
+        "cameras": {name: {"T_world_camera": world.stereo.T_world_cam(name).tolist()} for name in SIDES},
     }

@@ -14,10 +14,11 @@ import time
 import uuid
 from typing import Any
 
+from qpservo.camera import SIDES
 from qpservo.errors import InvalidInputError
 from qpservo.messages import GRIPPER_ACTIONS, decode_json, decode_target
 from qpservo_clients.client import ServoClient
-from qpservo_clients.ui.feed import SIDES, Feed
+from qpservo_clients.ui.feed import Feed
 
 CLEARABLE_STATES = ("servoing", "halted")
 

@@ -18,14 +18,13 @@ from typing import Any
 import numpy as np
 import zenoh
 
-from qpservo.camera import PinholeCamera
+from qpservo.camera import SIDES, PinholeCamera
 from qpservo.errors import InvalidCameraError, InvalidInputError
 from qpservo.messages import ServiceStatus, decode_camera_info
 from qpservo_clients.ui.epipolar import fundamental_matrix
 from qpservo_clients.ui.hub import Hub
 from qpservo_clients.ui.targets import ImageSizes, ServiceQueue
 
-SIDES = ("left", "right")
 INFO_QUERY_PERIOD_S = 1.0
 
 

@@ -1,0 +1,1 @@
+"""`qpservo camera`: stereo images from real devices or video files, on the sim's keys."""
