@@ -34,6 +34,7 @@ SUBCOMMANDS: dict[str, str] = {
     "sim": "qpservo_sim.cli",
     "ui": "qpservo_clients.ui.cli",
     "camera": "qpservo_clients.camera.cli",
+    "calibrate": "qpservo_clients.calibrate.cli",
 }
 
 

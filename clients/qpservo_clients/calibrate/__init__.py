@@ -1,0 +1,1 @@
+"""`qpservo calibrate`: each camera's pose from the robot's own fingertip markers."""
