@@ -25,6 +25,7 @@ from qpservo_clients.launch import Stack
 from qpservo_clients.scripted import SELF_RESUMING_HALTS
 from qpservo_sim.calibration import perturb_camera
 from qpservo_sim.kinematic import stereo_cameras
+from qpservo_sim.world import World
 
 
 @pytest.mark.slow
@@ -55,6 +56,26 @@ def test_calibrate_recovers_true_camera_poses_and_the_service_reaches_targets_wi
             reached = client.wait_until(lambda s: s.state == "converged" or s.state == "fault" or (
                 s.state == "halted" and s.reason not in SELF_RESUMING_HALTS), 90)
             assert reached.state == "converged", reached
+
+
+@pytest.mark.slow
+def test_calibrate_recovers_atlas_head_cameras_relative_to_the_head_while_it_walks(tmp_path: Path) -> None:
+    out = tmp_path / "atlas.json"
+    world = World("atlas-walk")  # evaluation side: the true cameras on the head
+    true_cameras = dict(zip(SIDES, world.camera_models(), strict=True))
+    world.close()
+    with Stack(log_dir=tmp_path) as stack:
+        stack.start("sim", ["sim", "atlas", "--lockstep", "--calib-error-mm", "30", "--calib-error-deg", "3",
+                            "--seed", "5"])
+        calibrate = subprocess.run(
+            [sys.executable, "-m", "qpservo_clients.cli", "calibrate", "atlas", "--poses", "12",
+             "--out", str(out), "--connect", stack.endpoint], capture_output=True, text=True, timeout=300)
+    assert calibrate.returncode == 0, calibrate.stderr
+    calibrated = load_camera_infos([out])
+    for side in SIDES:
+        assert calibrated[side].parent_frame == true_cameras[side].parent_frame == "head"
+        error_m, error_deg = pose_difference(calibrated[side].T_parent_cam, true_cameras[side].T_parent_cam)
+        assert error_m <= 0.005 and error_deg <= 0.5, f"{side}: {error_m * 1e3:.1f} mm, {error_deg:.2f} deg"
 
 
 def _true_pixel(camera: PinholeCamera, T_world_cam: np.ndarray, point_world: np.ndarray) -> tuple[float, float]:

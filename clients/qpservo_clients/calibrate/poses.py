@@ -38,7 +38,8 @@ class PosePlan:
 
 def plan_poses(robot: RobotModel, q0: np.ndarray, cameras: Sequence[PinholeCamera], count: int,
                rng: np.random.Generator, plan: PosePlan = PosePlan()) -> list[np.ndarray]:
-    """`count` controlled-joint configurations [rad], in visiting order from `q0`.
+    """`count` controlled-joint configurations [rad], in visiting order from `q0`. The
+    other joints of `robot` (a humanoid's back and neck) stay as they are set.
 
     Raises:
         InvalidInputError: fewer than `count` acceptable candidates were found.

@@ -103,8 +103,9 @@ class CalibrationRun:
 
     # -- the run -----------------------------------------------------------------------
     def q_now(self, timeout_s: float = 10.0) -> np.ndarray:
-        """The controlled joints' positions now [rad]."""
+        """The controlled joints' positions now [rad]; `robot` is set to the whole joint state."""
         state = self._wait_state(timeout_s)
+        self.robot.set_joint_positions(state.names, state.position)
         index = {n: i for i, n in enumerate(state.names)}
         return np.array([state.position[index[j]] for j in self.spec.controlled_joints])
 
