@@ -9,7 +9,7 @@ whose Jacobian is `d(u, v)/dP_cam = [[fx/Z, 0, -fx X/Z^2], [0, fy/Z, -fy Y/Z^2]]
 
 Measured pixels carry lens distortion `D = [k1, k2, p1, p2, k3]` (OpenCV's model);
 `undistort_pixels` maps them to ideal pixels, so servoing happens in ideal pixels
-and the Jacobian above stays exact.
+and the Jacobian above stays exact; `distort_pixels` is its inverse (ideal to measured).
 """
 
 from __future__ import annotations
@@ -164,6 +164,16 @@ class PinholeCamera:
             return px.copy()
         ideal = cv2.undistortPoints(px.reshape(-1, 1, 2), self.K, self.D, P=self.K)
         return np.asarray(ideal.reshape(-1, 2))
+
+    def distort_pixels(self, px: np.ndarray) -> np.ndarray:
+        """Map ideal pinhole pixels (N, 2) to the measured (distorted) pixels they are seen at."""
+        px = np.atleast_2d(np.asarray(px, dtype=float))
+        if not self.has_distortion:
+            return px.copy()
+        normalised = np.column_stack([(px[:, 0] - self.cx) / self.fx, (px[:, 1] - self.cy) / self.fy,
+                                      np.ones(len(px))])
+        measured, _ = cv2.projectPoints(normalised.reshape(-1, 1, 3), np.zeros(3), np.zeros(3), self.K, self.D)
+        return np.asarray(measured.reshape(-1, 2))
 
     def contains(self, px: np.ndarray, margin_px: float = 0.0) -> np.ndarray:
         """Which pixels (N, 2) lie at least `margin_px` inside the image (pixel centres)."""

@@ -6,11 +6,15 @@ about to be covered by the hand and template matching would slide onto it, so th
 target is anchored instead: its pixel is back-projected at the depth the model gives
 the fingertip centre (the hand is at the target's depth by then),
 
-    P = p_c + R_c Z K^-1 [u, v, 1]^T      (in the model's base frame),
+    P = p_c + R_c Z K^-1 [u, v, 1]^T      (in the model's base frame, (u, v) undistorted),
 
 and re-projected every frame through the camera pose the measured joints give, so the
 head's motion (neck, back) is still followed. Motion the joints do not see (the
 pelvis swaying in the world) is not; it is small at the end of a reach.
+
+The follower speaks measured (distorted) pixels, as the tracker and the click do: the
+anchor undistorts the pixel it starts from and distorts the pixel it projects, and the
+controller undistorts the target once (`Controller.retarget`).
 """
 
 from __future__ import annotations
@@ -78,7 +82,7 @@ class TargetFollower:
         if f.anchor_base is not None:
             p_wc, R_wc = camera_pose_world(self.robot, camera)
             try:
-                f.px = camera.project(R_wc.T @ (f.anchor_base - p_wc))
+                f.px = camera.distort_pixels(camera.project(R_wc.T @ (f.anchor_base - p_wc)))[0]
             except InvalidCameraError:
                 return None
             return f.px
@@ -95,5 +99,6 @@ class TargetFollower:
         depth = float(np.mean((R_wc.T @ (tips - p_wc).T)[2]))
         if depth <= 0:
             raise InvalidInputError("the gripper is behind the camera in the model: cannot anchor the target")
-        ray = np.linalg.solve(camera.K, np.array([px[0], px[1], 1.0]))
+        u, v = camera.undistort_pixels(px)[0]
+        ray = np.linalg.solve(camera.K, np.array([u, v, 1.0]))
         return np.asarray(p_wc + R_wc @ (ray * depth))
