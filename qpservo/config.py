@@ -26,7 +26,7 @@ class ControlMode(enum.StrEnum):
     QP = "qp"
     """The constrained QP (every limit)."""
     PINV = "pinv"
-    """The paper's law (Eq. 8), `v = -(alpha / dt) J^+ e`, no limits."""
+    """The paper's law (Eq. 8), `v = -(alpha / dt) J^+ e` (damped least squares), clipped to the joint box."""
     PBVS = "pbvs"
     """Baseline: triangulate the target once, servo the model's TCP there under the limits."""
 
@@ -61,7 +61,8 @@ class ControllerConfig:
     """Gains, weights, limit margins and tolerances of `Controller`.
 
     Attributes:
-        mode: `qp` (the constrained QP), `pinv` (the paper's law, Eq. 8, no limits), or
+        mode: `qp` (the constrained QP), `pinv` (the paper's law, Eq. 8, as damped least
+            squares, its command clipped to the joint velocity box), or
             `pbvs` (baseline: triangulate the target with the calibration, servo the
             model's TCP to it under the same limits; points only).
         solver: a qpsolvers backend name (`osqp`, `daqp`, `proxqp`, ...).
@@ -74,6 +75,9 @@ class ControllerConfig:
         posture_cost: weight of the posture task that keeps the null space near the start.
         posture_gain: fraction of the posture error corrected per period.
         damping_cost: weight of joint-velocity damping [px per rad].
+        pinv_damping_px_per_rad: `pinv` mode's damping `lambda` of `J^+` (damped least
+            squares, `qpservo.control.laws.pinv`): directions the features move less than
+            `lambda` px per rad are not chased.
         lm_damping: Levenberg-Marquardt damping of the image task (mink), scaled by the
             squared step error: tames joint speeds near singular, out-of-reach targets.
         position_margin_rad: distance kept from every joint's range.
@@ -110,6 +114,7 @@ class ControllerConfig:
     posture_gain: float = 0.02
     damping_cost: float = 0.5
     lm_damping: float = 1.0
+    pinv_damping_px_per_rad: float = 1.0
     position_margin_rad: float = 0.05
     fov_margin_px: float = 12.0
     fov_gain: float = 0.2
@@ -137,7 +142,7 @@ class ControllerConfig:
         _check_range(self, "min_fingertip_separation_ratio", 0.0, 1.0)
         for name in (
             "solver_eps", "control_period_s", "max_feature_speed_px_s", "max_angle_speed_rad_s",
-            "angle_weight_px_per_rad", "tolerance_px",
+            "angle_weight_px_per_rad", "pinv_damping_px_per_rad", "tolerance_px",
             "max_tcp_speed_m_s", "pbvs_tolerance_m", "tolerance_angle_deg", "stall_window_s",
         ):
             _check_range(self, name, 0.0, math.inf, low_open=True)

@@ -123,8 +123,10 @@ def test_pinv_baseline_converges_on_easy_cases() -> None:
         assert statuses[-1].code is StatusCode.CONVERGED
 
 
-def test_pinv_baseline_breaks_a_joint_limit_where_the_qp_does_not() -> None:
-    """Elbow (joint 4) 0.12 rad from its lower limit: Eq. 8 drives it through, the QP does not."""
+def test_pinv_baseline_and_the_qp_stay_inside_the_joint_range_near_a_limit() -> None:
+    """Elbow (joint 4) 0.12 rad from its lower limit. The undamped Eq. 8 drove it through
+    (the ~100 rad/s it asked for vertical disparity); damped and clipped to the joint box
+    like every law, the baseline converges inside the range, as the QP does."""
     start = np.array([-0.341, -0.915, 0.167, -2.952, -0.052, 2.092, 1.213])
     goal = np.array([-0.473, 0.285, -0.006, -2.004, -0.061, 2.456, 0.465])
     outcome = {}
@@ -136,7 +138,7 @@ def test_pinv_baseline_breaks_a_joint_limit_where_the_qp_does_not() -> None:
         q = np.array(qs)
         left_range = bool(np.any(q > controller.robot.q_max) or np.any(q < controller.robot.q_min))
         outcome[mode] = (left_range, statuses[-1].code)
-    assert outcome["pinv"][0] is True
+    assert outcome["pinv"] == (False, StatusCode.CONVERGED)
     assert outcome["qp"] == (False, StatusCode.CONVERGED)
 
 

@@ -16,7 +16,7 @@ from qpservo.control.laws.pbvs import PBVSLaw
 from qpservo.control.laws.pinv import PinvLaw
 from qpservo.control.laws.qp import QPLaw
 from qpservo.control.status import StatusCode
-from qpservo.control.tasks import StereoImageTask
+from qpservo.control.tasks import StereoImageTask, image_task_cost
 from qpservo.control.triangulation import triangulate
 from qpservo.errors import InvalidInputError
 from qpservo.robot import RobotModel
@@ -45,12 +45,12 @@ def frame(robot: RobotModel, target_s: np.ndarray, with_angle: bool, v_prev: np.
     error = view.features(with_angle)[0] - target_s
     v_prev = np.zeros(7) if v_prev is None else v_prev
     joint_limits, boxes = Controller(robot, WORLD.cameras, CONFIG).joint_limits(v_prev)
-    return Frame(error, with_angle, 0.5, target_s, view, v_prev, joint_limits, boxes)
+    return Frame(error, with_angle, 0.5, target_s, view, v_prev, joint_limits, boxes, DT_S)
 
 
 @pytest.mark.parametrize(
     ("mode", "law", "solver", "bounded"),
-    [(ControlMode.QP, QPLaw, "osqp", True), (ControlMode.PINV, PinvLaw, "pinv", False),
+    [(ControlMode.QP, QPLaw, "osqp", True), (ControlMode.PINV, PinvLaw, "pinv", True),
      (ControlMode.PBVS, PBVSLaw, "osqp", True)],
 )
 def test_each_mode_has_its_law(mode: ControlMode, law: type, solver: str, bounded: bool) -> None:
@@ -58,8 +58,23 @@ def test_each_mode_has_its_law(mode: ControlMode, law: type, solver: str, bounde
     assert type(built) is law and built.solver == solver and built.bounded is bounded
 
 
+def weighted_jacobian(robot: RobotModel, with_angle: bool) -> tuple[np.ndarray, np.ndarray]:
+    """The image task's weights `W` and `W J` on the controlled joints."""
+    J = model_stereo_features(robot, WORLD.cameras, with_angle)[1][:, robot.controlled_dofs]
+    W = image_task_cost(with_angle, CONFIG.angle_weight_px_per_rad)
+    return W, W[:, None] * J
+
+
+def dls_velocity(robot: RobotModel, error: np.ndarray, with_angle: bool, gain: float) -> np.ndarray:
+    """Eq. 8 with damped least squares, by the SVD: `sigma / (sigma^2 + lambda^2)` per direction."""
+    W, WJ = weighted_jacobian(robot, with_angle)
+    U, sigma, Vt = np.linalg.svd(WJ, full_matrices=False)
+    response = sigma / (sigma**2 + CONFIG.pinv_damping_px_per_rad**2)
+    return np.asarray(-(gain / DT_S) * Vt.T @ (response * (U.T @ (W * error))))
+
+
 @pytest.mark.parametrize("with_angle", [False, True], ids=["point", "point+angle"])
-def test_pinv_law_is_the_papers_eq_8(with_angle: bool) -> None:
+def test_pinv_law_is_the_papers_eq_8_damped(with_angle: bool) -> None:
     robot = model_at(START_Q)
     law = PinvLaw(robot, CONFIG)
     f = frame(robot, features_at(Q_GOAL, with_angle), with_angle)
@@ -67,10 +82,29 @@ def test_pinv_law_is_the_papers_eq_8(with_angle: bool) -> None:
     assert result.code is StatusCode.SERVOING and result.velocity_rad_s is not None and result.qp is None
     # the error is small enough that no step limit applies: gain = alpha
     assert np.max(pixel_error_norms(f.error, with_angle)) * CONFIG.alpha < CONFIG.max_feature_speed_px_s * DT_S
-    J = model_stereo_features(robot, WORLD.cameras, with_angle)[1][:, robot.controlled_dofs]
-    expected = -(CONFIG.alpha / DT_S) * np.linalg.pinv(J) @ f.error
-    assert np.allclose(result.velocity_rad_s, expected, rtol=1e-12, atol=1e-12)
+    expected = dls_velocity(robot, f.error, with_angle, CONFIG.alpha)
+    assert np.allclose(result.velocity_rad_s, expected, rtol=1e-9, atol=1e-9)
     assert np.linalg.norm(expected) > 0.01
+    # where the features are controllable (sigma >= 10 px/rad) it is the pseudo-inverse's
+    W, WJ = weighted_jacobian(robot, with_angle)
+    U, sigma, _ = np.linalg.svd(WJ, full_matrices=False)
+    controllable = U[:, sigma >= 10.0]
+    reachable_error = controllable @ (controllable.T @ (W * f.error)) / W
+    J = WJ / W[:, None]
+    assert np.allclose(dls_velocity(robot, reachable_error, with_angle, CONFIG.alpha),
+                       -(CONFIG.alpha / DT_S) * np.linalg.pinv(J) @ reachable_error, rtol=0.02, atol=1e-6)
+
+
+def test_pinv_law_ignores_vertical_disparity_the_pseudo_inverse_chases() -> None:
+    """1 px of vertical disparity (v_L - v_R): no motion of the Panda changes it; the undamped
+    pseudo-inverse asked ~100 rad/s for it, the damped law asks for nearly nothing."""
+    robot = model_at(START_Q)
+    target_s = features_at(START_Q, False) + np.array([0.0, 0.5, 0.0, -0.5])
+    f = frame(robot, target_s, False)
+    J = model_stereo_features(robot, WORLD.cameras, False)[1][:, robot.controlled_dofs]
+    assert np.linalg.norm((CONFIG.alpha / DT_S) * np.linalg.pinv(J) @ f.error) > 10.0  # rad/s
+    v = PinvLaw(robot, CONFIG).command(f).velocity_rad_s
+    assert v is not None and np.linalg.norm(v) < 0.1
 
 
 def test_pinv_law_limits_the_feature_step_on_large_errors() -> None:
@@ -79,9 +113,8 @@ def test_pinv_law_limits_the_feature_step_on_large_errors() -> None:
     f = frame(robot, target_s, False)
     v = PinvLaw(robot, CONFIG).command(f).velocity_rad_s
     assert v is not None
-    J = model_stereo_features(robot, WORLD.cameras, False)[1][:, robot.controlled_dofs]
     gain = CONFIG.max_feature_speed_px_s * DT_S / 150.0  # 10 px per frame on the worse camera
-    assert np.allclose(v, -(gain / DT_S) * np.linalg.pinv(J) @ f.error)
+    assert np.allclose(v, dls_velocity(robot, f.error, False, gain))
 
 
 def test_qp_law_moves_the_features_toward_the_target_inside_every_box() -> None:

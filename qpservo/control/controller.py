@@ -14,6 +14,10 @@ Each frame the controller
 
 Nothing to servo (no target, a fingertip not found, no model view) brakes too; the law
 reports converged and unreachable (`qpservo.control.progress`), both then held until a new target.
+
+Every frame's command is for the period `dt` the caller measured (the interval between
+the frames it pairs: frames drop, cameras differ in rate), bounded to
+`PERIOD_BOUNDS` x `control_period_s` (`bounded_period`); without one, `control_period_s`.
 """
 
 from __future__ import annotations
@@ -43,7 +47,22 @@ from qpservo.control.status import StatusCode
 from qpservo.errors import DegenerateFeatureError, InvalidCameraError, InvalidInputError
 from qpservo.robot import RobotModel
 
-__all__ = ["Command", "Controller", "ControllerStatus", "Observation", "StereoTarget", "make_law"]
+__all__ = ["Command", "Controller", "ControllerStatus", "Observation", "StereoTarget", "bounded_period", "make_law"]
+
+PERIOD_BOUNDS = (0.5, 3.0)
+"""A measured control period is held within these multiples of the nominal one: a
+shorter one (frames bunched by the transport) would inflate the velocities `dq / dt`, a
+longer one (more than two frame pairs dropped in a row) would let the acceleration and
+braking boxes open wider than the robot has been seen to keep up with."""
+
+
+def bounded_period(measured_s: float | None, nominal_s: float) -> float:
+    """The period a command is for [s]: `measured_s` within `PERIOD_BOUNDS` x `nominal_s`
+    (`nominal_s` when nothing was measured or it is not a positive finite number)."""
+    if measured_s is None or not math.isfinite(measured_s) or measured_s <= 0.0:
+        return nominal_s
+    lo, hi = PERIOD_BOUNDS
+    return min(max(measured_s, lo * nominal_s), hi * nominal_s)
 
 
 def make_law(
@@ -122,23 +141,26 @@ class Controller:
         self._v_prev = None
 
     # -------------------------------------------------------------------- step
-    def step(self, observation: Observation) -> tuple[Command, ControllerStatus]:
-        """One control period: measured features + joint state -> joint command."""
+    def step(self, observation: Observation, dt_s: float | None = None) -> tuple[Command, ControllerStatus]:
+        """One control period: measured features + joint state -> joint command.
+
+        `dt_s`: the measured period since the previous frame [s] (`bounded_period`)."""
+        dt = bounded_period(dt_s, self.dt_s)
         q, qdot_measured = observation.joint_state(self.robot.spec.controlled_joints)
         self.robot.set_joint_positions(observation.joint_names, q)
         v_prev = self._v_prev if self._v_prev is not None else qdot_measured
-        joint_limits, boxes = self.joint_limits(v_prev)
-        result, error = self._decide(observation, v_prev, joint_limits, boxes)
+        joint_limits, boxes = self.joint_limits(v_prev, dt)
+        result, error = self._decide(observation, v_prev, joint_limits, boxes, dt)
         a_max = self.robot.spec.acceleration_limits_rad_s2
-        v = result.velocity_rad_s if result.velocity_rad_s is not None else brake_velocity(v_prev, a_max, self.dt_s)
+        v = result.velocity_rad_s if result.velocity_rad_s is not None else brake_velocity(v_prev, a_max, dt)
         box = intersect_boxes(boxes.values())
         if self.law.bounded or result.code is not StatusCode.SERVOING:
-            v = clip_to_box(v, box, brake_velocity(v_prev, a_max, self.dt_s))
+            v = clip_to_box(v, box, brake_velocity(v_prev, a_max, dt))
         names = self.robot.spec.controlled_joints
         conflicts = tuple(f"limit_conflict:{names[i]}" for i in np.flatnonzero(box[1] < box[0]))
         self._v_prev = v
         self.last_qp = result.qp
-        a = acceleration_command(v, v_prev, self.dt_s, a_max, self.config.velocity_feedback_1_s, qdot_measured)
+        a = acceleration_command(v, v_prev, dt, a_max, self.config.velocity_feedback_1_s, qdot_measured)
         with_angle = self.target is not None and self.target.with_angle
         norms = pixel_error_norms(error, with_angle) if error.size else np.zeros(0)
         status = ControllerStatus(
@@ -153,7 +175,12 @@ class Controller:
         return Command(self.robot.spec.controlled_joints, v, a), status
 
     def _decide(
-        self, observation: Observation, v_prev: np.ndarray, joint_limits: tuple[mink.Limit, ...], boxes: dict[str, Box]
+        self,
+        observation: Observation,
+        v_prev: np.ndarray,
+        joint_limits: tuple[mink.Limit, ...],
+        boxes: dict[str, Box],
+        dt_s: float,
     ) -> tuple[LawResult, np.ndarray]:
         """The law's result for this frame and the measured error (empty when not measured)."""
         unmeasured = np.zeros(0)
@@ -178,18 +205,24 @@ class Controller:
             return LawResult(StatusCode.QP_FAILED), error
         if math.isnan(self._initial_error_norm_px):
             self._initial_error_norm_px = float(np.linalg.norm(pixel_error_norms(error, target.with_angle)))
-        frame = Frame(error, target.with_angle, target.tolerance_px, target_s, self.view, v_prev, joint_limits, boxes)
+        frame = Frame(
+            error, target.with_angle, target.tolerance_px, target_s, self.view, v_prev, joint_limits, boxes, dt_s
+        )
         return self.law.command(frame), error
 
-    def joint_limits(self, v_prev: np.ndarray) -> tuple[tuple[mink.Limit, ...], dict[str, Box]]:
+    def joint_limits(
+        self, v_prev: np.ndarray, dt_s: float | None = None
+    ) -> tuple[tuple[mink.Limit, ...], dict[str, Box]]:
         """This frame's joint limits (velocity, acceleration around `v_prev`, braking position)
-        and their velocity boxes by name [rad/s], at the model's configuration."""
+        and their velocity boxes by name [rad/s], at the model's configuration, for a
+        period of `dt_s` (default `control_period_s`)."""
+        dt = self.dt_s if dt_s is None else dt_s
         acceleration = AccelerationLimit(self.robot, v_prev)
         v_max, configuration = self.robot.spec.velocity_limits_rad_s, self.robot.configuration
         boxes = {
             "velocity": (-v_max, v_max),
-            "acceleration": acceleration.velocity_bounds(configuration, self.dt_s),
-            "position": self.position_limit.velocity_bounds(configuration, self.dt_s),
+            "acceleration": acceleration.velocity_bounds(configuration, dt),
+            "position": self.position_limit.velocity_bounds(configuration, dt),
         }
         return (self.velocity_limit, acceleration, self.position_limit), boxes
 

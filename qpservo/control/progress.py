@@ -4,7 +4,7 @@ Each frame the control law reports whether its error is within tolerance and the
 error it is reducing (the weighted image error [px], or the TCP error [mm] for PBVS):
 
 * CONVERGED after `settle_frames` consecutive frames within tolerance;
-* UNREACHABLE when no frame for `stall_window_s` has improved on the best error so far
+* UNREACHABLE when no frame for `stall_window_s` (the frames' periods summed) has improved on the best error so far
   by `max(min_improvement, min_improvement_frac * best)`;
 * both sticky until `reset` (the next target); SERVOING otherwise.
 """
@@ -15,6 +15,9 @@ import math
 
 from qpservo.config import ControllerConfig
 from qpservo.control.status import StatusCode
+
+STALL_TIME_TOL_S = 1e-9
+"""Summed periods within this of the stall window count as the window [s] (rounding)."""
 
 
 class ProgressTracker:
@@ -49,11 +52,12 @@ class ProgressTracker:
         """Start over (a new target)."""
         self._settled_frames = 0
         self._best_error = math.inf
-        self._frames_since_progress = 0
+        self._since_progress_s = 0.0
         self._sticky: StatusCode | None = None
 
-    def update(self, within: bool, error: float) -> StatusCode:
-        """This frame's code: SERVOING, or CONVERGED / UNREACHABLE (then until `reset`)."""
+    def update(self, within: bool, error: float, dt_s: float | None = None) -> StatusCode:
+        """This frame's code: SERVOING, or CONVERGED / UNREACHABLE (then until `reset`);
+        `dt_s` is the frame's period [s] (default the nominal `dt_s`)."""
         if self._sticky is not None:
             return self._sticky
         self._settled_frames = self._settled_frames + 1 if within else 0
@@ -63,10 +67,10 @@ class ProgressTracker:
         needed = max(self.min_improvement, self.min_improvement_frac * self._best_error)
         if error < self._best_error - needed or not math.isfinite(self._best_error):
             self._best_error = error
-            self._frames_since_progress = 0
+            self._since_progress_s = 0.0
         else:
-            self._frames_since_progress += 1
-        if self._frames_since_progress * self.dt_s >= self.stall_window_s:
+            self._since_progress_s += self.dt_s if dt_s is None else dt_s
+        if self._since_progress_s >= self.stall_window_s - STALL_TIME_TOL_S:
             self._sticky = StatusCode.UNREACHABLE
             return self._sticky
         return StatusCode.SERVOING

@@ -46,7 +46,7 @@ class ImageServo:
         if with_angle:
             within &= bool(np.all(np.abs(error[2::3]) <= math.radians(c.tolerance_angle_deg)))
         weighted = float(np.linalg.norm(self._cost[with_angle] * error))
-        code = self.progress.update(within, weighted)
+        code = self.progress.update(within, weighted, frame.dt_s)
         tracking = code is StatusCode.CONVERGED and c.after_convergence is AfterConvergence.TRACK
         if code is not StatusCode.SERVOING and not tracking:
             return code, None
@@ -55,7 +55,7 @@ class ImageServo:
         except DegenerateFeatureError:  # the model's finger line points at a camera
             error, with_angle = np.delete(error, ANGLE_ROWS), False
             _, J = frame.view.features(with_angle)
-        dt = c.control_period_s
+        dt = frame.dt_s
         return code, StereoImageTask(
             error,
             J,

@@ -34,6 +34,8 @@ class Frame:
         v_prev: the previous command (or the measured velocity) [rad/s].
         joint_limits: velocity, acceleration (around `v_prev`) and braking-position limits.
         boxes: their velocity boxes by name [rad/s], what commands are clipped to.
+        dt_s: the period this frame's command is for (the measured frame interval,
+            bounded: `qpservo.control.controller.bounded_period`) [s].
     """
 
     error: np.ndarray
@@ -44,6 +46,7 @@ class Frame:
     v_prev: np.ndarray
     joint_limits: tuple[mink.Limit, ...]
     boxes: Mapping[str, Box]
+    dt_s: float
 
 
 @dataclass(frozen=True)

@@ -72,7 +72,6 @@ class LimitedIK:
     def __init__(self, robot: RobotModel, config: ControllerConfig) -> None:
         self.robot = robot
         self.config = config
-        self.dt_s = config.control_period_s
         self.qp = QPSolver(config.solver, config.solver_eps)
         self.posture_task = mink.PostureTask(robot.model, cost=config.posture_cost, gain=config.posture_gain)
         self.damping_task = mink.DampingTask(robot.model, cost=config.damping_cost)
@@ -96,26 +95,27 @@ class LimitedIK:
             FieldOfViewLimit(frame.view.views, c.fov_margin_px, c.fov_gain),
             FingertipSeparationLimit(frame.view.views, c.min_fingertip_separation_ratio, c.fov_gain),
         )
-        joint_rows = tuple(BuiltLimit(name, box_constraint(self._box_rows, box, self.dt_s))
+        dt_s = frame.dt_s
+        joint_rows = tuple(BuiltLimit(name, box_constraint(self._box_rows, box, dt_s))
                            for name, box in frame.boxes.items())
-        rows = tuple(BuiltLimit(lim.name, lim.compute_qp_inequalities(configuration, self.dt_s))
+        rows = tuple(BuiltLimit(lim.name, lim.compute_qp_inequalities(configuration, dt_s))
                      for lim in image_limits)
         tasks = (task, self.posture_task, self.damping_task)
-        dq = self._solve(tasks, (*joint_rows, *rows))
+        dq = self._solve(tasks, (*joint_rows, *rows), dt_s)
         if dq is None:
             code = StatusCode.FOV_RELAXED
-            dq = self._solve(tasks, joint_rows)
+            dq = self._solve(tasks, joint_rows, dt_s)
         solve_us = (time.perf_counter() - t0) * 1e6
         inputs = QPInputs(tasks, (*frame.joint_limits, *image_limits), self.constraints)
         if dq is None:
             return LawResult(StatusCode.QP_FAILED, solve_us=solve_us, qp=inputs)
-        v = dq[self.robot.controlled_dofs] / self.dt_s
+        v = dq[self.robot.controlled_dofs] / dt_s
         names = self.robot.spec.controlled_joints
-        active = active_limits(v, dq, frame.boxes, rows, names, self.dt_s)
+        active = active_limits(v, dq, frame.boxes, rows, names, dt_s)
         return LawResult(code, v, solve_us, active, inputs)
 
-    def _solve(self, tasks: Sequence[mink.Task], limits: Sequence[mink.Limit]) -> np.ndarray | None:
+    def _solve(self, tasks: Sequence[mink.Task], limits: Sequence[mink.Limit], dt_s: float) -> np.ndarray | None:
         problem = mink.build_ik(
-            self.robot.configuration, tasks, self.dt_s, damping=1e-9, limits=limits, constraints=list(self.constraints)
+            self.robot.configuration, tasks, dt_s, damping=1e-9, limits=limits, constraints=list(self.constraints)
         )
         return self.qp.solve(problem)

@@ -51,8 +51,8 @@ class PBVSLaw:
         if self.point_w is None:
             self.point_w = triangulate(self.robot, self.cameras, frame.target_s[:2], frame.target_s[2:4])
         error_m = float(np.linalg.norm(self.robot.site_position(self.robot.spec.tcp_site) - self.point_w))
-        code = self.progress.update(error_m <= c.pbvs_tolerance_m, error_m * 1e3)  # progress in mm
+        code = self.progress.update(error_m <= c.pbvs_tolerance_m, error_m * 1e3, frame.dt_s)  # progress in mm
         if code is not StatusCode.SERVOING:
             return LawResult(code)
-        gain = step_limited_gain(c.alpha, (error_m, c.max_tcp_speed_m_s * c.control_period_s))
+        gain = step_limited_gain(c.alpha, (error_m, c.max_tcp_speed_m_s * frame.dt_s))
         return self.ik.solve(TcpPositionTask(self.robot, self.point_w, gain, c.lm_damping), frame)
