@@ -23,8 +23,11 @@ import numpy as np
 
 from qpservo.errors import InvalidCameraError
 
-MIN_DEPTH_M = 1e-3
-"""Points closer than this to the image plane (or behind it) cannot be projected."""
+MIN_DEPTH_M = 0.05
+"""Points closer than this to the image plane (or behind it) are not projected: a camera's
+near plane. Nothing nearer is seen (the sim's cameras clip at MuJoCo's `znear` x extent,
+5.5 cm in the Panda scenes, 6.7 cm in Atlas's; a real lens does not focus that close),
+and the projection Jacobian grows as `f / Z^2` towards the lens."""
 
 
 def _as_matrix(value: Any, shape: tuple[int, ...], name: str) -> np.ndarray:

@@ -70,3 +70,14 @@ def test_points_behind_the_camera_are_refused() -> None:
             cam.project(np.array([0.0, 0.0, Z]))
         with pytest.raises(QPServoError, match="in front of the camera"):
             cam.projection_jacobian(np.array([0.0, 0.0, Z]))
+
+
+def test_points_nearer_than_the_near_plane_are_refused() -> None:
+    """Nothing nearer than 5 cm is seen (the sim's cameras clip at 5.5 cm): the projection
+    Jacobian, ~f / Z^2, is not let grow towards the lens."""
+    cam = PinholeCamera(640, 480, K)
+    with pytest.raises(QPServoError, match=r"Z > 0.05 m"):
+        cam.project(np.array([0.01, 0.0, 0.03]))
+    with pytest.raises(QPServoError, match=r"Z > 0.05 m"):
+        cam.projection_jacobian(np.array([0.01, 0.0, 0.03]))
+    assert np.all(np.isfinite(cam.projection_jacobian(np.array([0.01, 0.0, 0.06]))))

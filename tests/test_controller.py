@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from qpservo.config import ControllerConfig
-from qpservo.control.controller import Controller, ControllerStatus, StereoTarget
+from qpservo.control.controller import Controller, ControllerStatus, StereoTarget, bounded_period
 from qpservo.control.features import camera_features, pixel_error_norms, project_fingertips
 from qpservo.control.status import StatusCode
 from qpservo.errors import InvalidInputError, SolverError
@@ -200,3 +200,57 @@ def test_pbvs_baseline_reaches_the_triangulated_point_and_misses_with_a_wrong_ca
     assert outcomes["pbvs"][0] is StatusCode.CONVERGED and outcomes["pbvs"][1] < 1.0
     assert outcomes["pbvs-wrong"][0] is StatusCode.CONVERGED and outcomes["pbvs-wrong"][1] > 5.0
     assert outcomes["qp-wrong"][0] is StatusCode.CONVERGED and outcomes["qp-wrong"][1] <= 0.5
+
+
+def test_fingertips_measured_nearly_on_the_line_of_sight_servo_the_points_and_say_so() -> None:
+    """A point+angle target; the right image measures the fingertips 3 px apart (the finger
+    line pointing nearly at that camera, where the angle Jacobian grows as 1 / |D|): the
+    points alone are servoed (4-entry error, its norm over both cameras' points), reported
+    as ANGLE_DROPPED, never counted as converged; the angle comes back with the fingertips."""
+    world = KinematicWorld()
+    target = target_from(world, START_Q + np.array([0.03, 0.02, 0.0, 0.03, 0.0, -0.02, 0.0]), True, tol_px=1.0)
+    controller = Controller(RobotModel(world.spec), world.cameras)
+    controller.set_target(target)
+    obs = world.observe()
+    right = obs.fingertips_px[1]
+    assert right is not None
+    centre = right.mean(axis=0)
+    half = np.array([1.5, 0.0])
+    squeezed = np.array([centre - half, centre + half])
+    command, status = controller.step(dataclasses.replace(obs, fingertips_px=(obs.fingertips_px[0], squeezed)))
+    assert status.code is StatusCode.ANGLE_DROPPED and status.code.is_moving_to_target
+    assert status.error.shape == (4,)
+    points = [camera_features(px, False) for px in (obs.fingertips_px[0], squeezed)]
+    expected = np.concatenate(points) - np.array([*target.left_px, *target.right_px])
+    assert np.allclose(status.error, expected)
+    assert status.error_norm_px == pytest.approx(float(np.linalg.norm(pixel_error_norms(expected, False))))
+    assert np.linalg.norm(command.velocity_rad_s) > 1e-3  # still servoing the points
+    command, status = controller.step(world.observe())
+    assert status.code is StatusCode.SERVOING and status.error.shape == (6,)
+
+
+def test_a_target_whose_angle_cannot_be_measured_is_never_converged() -> None:
+    world = KinematicWorld()
+    target = target_from(world, START_Q, True, tol_px=1.0)  # where the robot already is
+    controller = Controller(RobotModel(world.spec), world.cameras, ControllerConfig(settle_frames=2))
+    controller.set_target(target)
+    obs = world.observe()
+    assert obs.fingertips_px[0] is not None and obs.fingertips_px[1] is not None
+    centre = obs.fingertips_px[0].mean(axis=0)
+    half = np.array([0.5, 0.0])
+    squeezed = dataclasses.replace(obs, fingertips_px=(np.array([centre - half, centre + half]),
+                                                       obs.fingertips_px[1]))
+    codes = [controller.step(squeezed)[1].code for _ in range(4)]
+    assert codes == [StatusCode.ANGLE_DROPPED] * 4
+    codes = [controller.step(obs)[1].code for _ in range(2)]
+    assert codes[-1] is StatusCode.CONVERGED
+
+
+def test_a_measured_period_is_held_within_half_and_three_nominal_periods() -> None:
+    nominal = 1.0 / 30.0
+    assert bounded_period(None, nominal) == nominal
+    assert bounded_period(2 * nominal, nominal) == pytest.approx(2 * nominal)
+    assert bounded_period(10 * nominal, nominal) == pytest.approx(3 * nominal)
+    assert bounded_period(0.1 * nominal, nominal) == pytest.approx(0.5 * nominal)
+    for nonsense in (0.0, -nominal, math.nan, math.inf):
+        assert bounded_period(nonsense, nominal) == nominal

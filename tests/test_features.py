@@ -6,6 +6,8 @@ import pytest
 
 from qpservo.camera import PinholeCamera, look_at
 from qpservo.control.features import (
+    MIN_ANGLE_SEPARATION_RATIO,
+    StereoView,
     camera_features,
     model_stereo_features,
     project_fingertips,
@@ -14,7 +16,7 @@ from qpservo.control.features import (
 from qpservo.errors import InvalidInputError
 from qpservo.geometry import wrap_line_angle
 from qpservo.robot import RobotModel, RobotSpec
-from qpservo_sim.kinematic import stereo_cameras
+from qpservo_sim.kinematic import START_Q, stereo_cameras
 
 H = 1e-6
 
@@ -122,3 +124,22 @@ def test_angle_error_wraps_modulo_pi() -> None:
 def test_bad_fingertip_pixels_are_refused(px: np.ndarray) -> None:
     with pytest.raises(InvalidInputError):
         camera_features(px, with_angle=True)
+
+
+def test_the_angle_is_servoed_only_with_the_fingertips_a_quarter_of_their_parallel_separation_apart(
+    robot: RobotModel,
+) -> None:
+    robot.set_controlled_positions(START_Q)
+    view = StereoView(robot, stereo_cameras())
+    view.update()
+    for v in view.views:
+        # f L / Z: the fingers' length seen from the fingertips' depth
+        length_m = np.linalg.norm(v.P_cam[0] - v.P_cam[1])
+        assert v.parallel_separation_px == pytest.approx(v.camera.fx * length_m / v.P_cam[:, 2].mean(), rel=1e-9)
+        assert np.linalg.norm(v.px[0] - v.px[1]) > 0.5 * v.parallel_separation_px  # the start pose is fine
+    measured = [v.px.copy() for v in view.views]
+    assert view.angle_defined(measured)
+    centre, required = measured[1].mean(axis=0), MIN_ANGLE_SEPARATION_RATIO * view.views[1].parallel_separation_px
+    for ratio, defined in ((0.99, False), (1.01, True)):
+        half = np.array([0.6, 0.8]) * ratio * required / 2.0
+        assert view.angle_defined([measured[0], np.array([centre - half, centre + half])]) is defined

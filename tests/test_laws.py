@@ -49,13 +49,12 @@ def frame(robot: RobotModel, target_s: np.ndarray, with_angle: bool, v_prev: np.
 
 
 @pytest.mark.parametrize(
-    ("mode", "law", "solver", "bounded"),
-    [(ControlMode.QP, QPLaw, "osqp", True), (ControlMode.PINV, PinvLaw, "pinv", True),
-     (ControlMode.PBVS, PBVSLaw, "osqp", True)],
+    ("mode", "law", "solver"),
+    [(ControlMode.QP, QPLaw, "osqp"), (ControlMode.PINV, PinvLaw, "pinv"), (ControlMode.PBVS, PBVSLaw, "osqp")],
 )
-def test_each_mode_has_its_law(mode: ControlMode, law: type, solver: str, bounded: bool) -> None:
+def test_each_mode_has_its_law(mode: ControlMode, law: type, solver: str) -> None:
     built = make_law(mode, model_at(START_Q), WORLD.cameras, CONFIG)
-    assert type(built) is law and built.solver == solver and built.bounded is bounded
+    assert type(built) is law and built.solver == solver
 
 
 def weighted_jacobian(robot: RobotModel, with_angle: bool) -> tuple[np.ndarray, np.ndarray]:

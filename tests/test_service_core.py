@@ -491,3 +491,35 @@ def test_pairing_waits_for_the_joint_state_of_the_same_frame_up_to_the_timeout()
     late = pick_pair(left, right, 6, 2.22, 0.2)
     assert late.seq == 7 and not late.waits_for_joint_state
 
+
+
+# ---------------------------------------------------------------- the measured period
+def test_with_every_other_frame_dropped_each_command_is_for_the_interval_measured() -> None:
+    """Frame pairs 1/15 s apart (every other one dropped), each command applied until the
+    next: the acceleration command integrates to the velocity command over that interval,
+    and the velocity changes by no more than the acceleration limit allows in it."""
+    rig = Rig()
+    first = rig.tick(target("a", FAR_GOAL_Q)).out.command
+    assert first is not None
+    a_max = SPEC.acceleration_limits_rad_s2
+    v_prev = first.command.velocity_rad_s
+    for _ in range(12):
+        command = rig.tick(dt_stamp_s=2 * DT_S).out.command
+        assert command is not None
+        rig.world.apply(command.command, DT_S)  # the rig applied it for DT_S: the second half
+        v, a = command.command.velocity_rad_s, command.command.acceleration_rad_s2
+        assert np.allclose(v_prev + a * 2 * DT_S, v, atol=1e-9)
+        assert np.all(np.abs(v - v_prev) <= a_max * 2 * DT_S + 1e-9)
+        v_prev = v
+    assert np.linalg.norm(v_prev) > 0.01  # it moved
+
+
+def test_a_long_gap_between_frames_counts_as_at_most_three_periods() -> None:
+    rig = Rig()
+    first = rig.tick(target("a", FAR_GOAL_Q)).out.command
+    command = rig.tick(dt_stamp_s=10 * DT_S).out.command
+    assert first is not None and command is not None
+    v_prev, v, a = (first.command.velocity_rad_s, command.command.velocity_rad_s,
+                    command.command.acceleration_rad_s2)
+    assert np.all(np.abs(v - v_prev) <= SPEC.acceleration_limits_rad_s2 * 3 * DT_S + 1e-9)
+    assert np.allclose(v_prev + a * 3 * DT_S, v, atol=1e-9)

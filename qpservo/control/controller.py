@@ -5,12 +5,13 @@ Each frame the controller
 1. sets the model to the measured joint positions and builds this frame's joint limits
    (velocity, acceleration around the previous command, braking position);
 2. measures the stereo error `e = s - s*` from the fingertip pixels (undistorted) and
-   computes the model's view of the fingertips;
+   computes the model's view of the fingertips; a target's angle is servoed only while
+   it is defined (`StereoView.angle_defined`), else the points alone (ANGLE_DROPPED);
 3. hands both to its control law (`qpservo.control.laws`, chosen by `ControlMode`): the
    limited QP (`qp`), the paper's Eq. 8 (`pinv`) or the position-based baseline (`pbvs`);
 4. shapes the law's velocity into the command (`qpservo.control.shaping`): braking when the law
-   has none, clipping to the joint velocity box (always for bounded laws, and whenever
-   not servoing), and the acceleration output.
+   has none, clipping to the joint velocity box (every law's, every frame), and the
+   acceleration output.
 
 Nothing to servo (no target, a fingertip not found, no model view) brakes too; the law
 reports converged and unreachable (`qpservo.control.progress`), both then held until a new target.
@@ -22,6 +23,7 @@ the frames it pairs: frames drop, cameras differ in rate), bounded to
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import mink
@@ -31,6 +33,7 @@ from qpservo.camera import PinholeCamera
 from qpservo.config import ControllerConfig, ControlMode
 from qpservo.control.controller_io import Command, ControllerStatus, Observation, StereoTarget
 from qpservo.control.features import (
+    ANGLE_ROWS,
     StereoView,
     check_fingertips,
     measured_stereo_features,
@@ -44,7 +47,7 @@ from qpservo.control.laws.qp import QPLaw
 from qpservo.control.limits import AccelerationLimit, PositionLimit
 from qpservo.control.shaping import Box, acceleration_command, brake_velocity, clip_to_box, intersect_boxes
 from qpservo.control.status import StatusCode
-from qpservo.errors import DegenerateFeatureError, InvalidCameraError, InvalidInputError
+from qpservo.errors import InvalidCameraError, InvalidInputError
 from qpservo.robot import RobotModel
 
 __all__ = ["Command", "Controller", "ControllerStatus", "Observation", "StereoTarget", "bounded_period", "make_law"]
@@ -150,18 +153,16 @@ class Controller:
         self.robot.set_joint_positions(observation.joint_names, q)
         v_prev = self._v_prev if self._v_prev is not None else qdot_measured
         joint_limits, boxes = self.joint_limits(v_prev, dt)
-        result, error = self._decide(observation, v_prev, joint_limits, boxes, dt)
+        result, error, with_angle = self._decide(observation, v_prev, joint_limits, boxes, dt)
         a_max = self.robot.spec.acceleration_limits_rad_s2
         v = result.velocity_rad_s if result.velocity_rad_s is not None else brake_velocity(v_prev, a_max, dt)
         box = intersect_boxes(boxes.values())
-        if self.law.bounded or result.code is not StatusCode.SERVOING:
-            v = clip_to_box(v, box, brake_velocity(v_prev, a_max, dt))
+        v = clip_to_box(v, box, brake_velocity(v_prev, a_max, dt))
         names = self.robot.spec.controlled_joints
         conflicts = tuple(f"limit_conflict:{names[i]}" for i in np.flatnonzero(box[1] < box[0]))
         self._v_prev = v
         self.last_qp = result.qp
         a = acceleration_command(v, v_prev, dt, a_max, self.config.velocity_feedback_1_s, qdot_measured)
-        with_angle = self.target is not None and self.target.with_angle
         norms = pixel_error_norms(error, with_angle) if error.size else np.zeros(0)
         status = ControllerStatus(
             code=result.code,
@@ -181,34 +182,44 @@ class Controller:
         joint_limits: tuple[mink.Limit, ...],
         boxes: dict[str, Box],
         dt_s: float,
-    ) -> tuple[LawResult, np.ndarray]:
-        """The law's result for this frame and the measured error (empty when not measured)."""
+    ) -> tuple[LawResult, np.ndarray, bool]:
+        """The law's result for this frame, the measured error (empty when not measured) and
+        whether it has the angle rows."""
         unmeasured = np.zeros(0)
         target, target_s = self.target, self._target_s
         if target is None or target_s is None:
-            return LawResult(StatusCode.IDLE), unmeasured
+            return LawResult(StatusCode.IDLE), unmeasured, False
         if any(px is None for px in observation.fingertips_px):
-            return LawResult(StatusCode.FEATURE_LOST), unmeasured
+            return LawResult(StatusCode.FEATURE_LOST), unmeasured, False
         measured = [
             camera.undistort_pixels(check_fingertips(px))
             for camera, px in zip(self.cameras, observation.fingertips_px, strict=True)
             if px is not None
         ]
         try:
-            s = measured_stereo_features(measured, target.with_angle)
-        except DegenerateFeatureError:  # fingertips measured on top of each other
-            return LawResult(StatusCode.FEATURE_LOST), unmeasured
-        error = stereo_error(s, target_s, target.with_angle)
-        try:
             self.view.update()
         except InvalidCameraError:  # the model puts a fingertip behind a camera: no Jacobian
-            return LawResult(StatusCode.QP_FAILED), error
-        if math.isnan(self._initial_error_norm_px):
-            self._initial_error_norm_px = float(np.linalg.norm(pixel_error_norms(error, target.with_angle)))
-        frame = Frame(
-            error, target.with_angle, target.tolerance_px, target_s, self.view, v_prev, joint_limits, boxes, dt_s
+            error = stereo_error(measured_stereo_features(measured, False), self._points(target_s), False)
+            return LawResult(StatusCode.QP_FAILED), error, False
+        with_angle = target.with_angle and self.view.angle_defined(measured)
+        error = stereo_error(
+            measured_stereo_features(measured, with_angle), target_s if with_angle else self._points(target_s),
+            with_angle,
         )
-        return self.law.command(frame), error
+        if math.isnan(self._initial_error_norm_px):
+            self._initial_error_norm_px = float(np.linalg.norm(pixel_error_norms(error, with_angle)))
+        dropped = target.with_angle and not with_angle
+        frame = Frame(
+            error, with_angle, target.tolerance_px, target_s, self.view, v_prev, joint_limits, boxes, dt_s, dropped
+        )
+        result = self.law.command(frame)
+        if dropped and result.code is StatusCode.SERVOING:
+            result = dataclasses.replace(result, code=StatusCode.ANGLE_DROPPED)
+        return result, error, with_angle
+
+    def _points(self, target_s: np.ndarray) -> np.ndarray:
+        """The point rows (4) of the target features."""
+        return np.delete(target_s, ANGLE_ROWS) if len(target_s) == 6 else target_s
 
     def joint_limits(
         self, v_prev: np.ndarray, dt_s: float | None = None
@@ -227,14 +238,16 @@ class Controller:
         return (self.velocity_limit, acceleration, self.position_limit), boxes
 
     # ---------------------------------------------------------------- commands
-    def brake(self) -> Command:
+    def brake(self, dt_s: float | None = None) -> Command:
         """A command slowing the last one toward zero at the acceleration limit, without a
-        new observation (stale input); the next `step` continues from it."""
+        new observation (stale input), for the measured period `dt_s` (`bounded_period`);
+        the next `step` continues from it."""
+        dt = bounded_period(dt_s, self.dt_s)
         v_prev = self._last_velocity()
         a_max = self.robot.spec.acceleration_limits_rad_s2
-        v = brake_velocity(v_prev, a_max, self.dt_s)
+        v = brake_velocity(v_prev, a_max, dt)
         self._v_prev = v
-        return Command(self.robot.spec.controlled_joints, v, acceleration_command(v, v_prev, self.dt_s, a_max))
+        return Command(self.robot.spec.controlled_joints, v, acceleration_command(v, v_prev, dt, a_max))
 
     def _last_velocity(self) -> np.ndarray:
         return self._v_prev if self._v_prev is not None else np.zeros(len(self.robot.controlled_dofs))

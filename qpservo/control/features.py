@@ -21,6 +21,11 @@ camera origin on `F`; zero for a camera fixed in the world), so
 `d(u, v)/dq = d(u, v)/dP_c dP_c/dq`; the centre's is the mean of the two, and
 
     d theta = (D_u dD_v - D_v dD_u) / (D_u^2 + D_v^2),   dD = (J_f - J_other) / 2.
+
+The angle Jacobian grows as `1 / |D|`: the angle is servoed only while the fingertips
+are at least `MIN_ANGLE_SEPARATION_RATIO` of their parallel-pose separation `f L / Z`
+apart, in the image measured and in the model's (`angle_defined`); otherwise the points
+alone are servoed that frame (4-entry error).
 """
 
 from __future__ import annotations
@@ -37,6 +42,19 @@ from qpservo.robot import RobotModel
 
 MIN_FINGERTIP_SEPARATION_PX = 1.0
 """Below this image distance between the fingertips the angle is undefined."""
+
+MIN_ANGLE_SEPARATION_RATIO = 0.25
+"""The angle feature is used while the fingertips are at least this fraction of the
+separation they would have with the finger line parallel to the image plane (`f L / Z`):
+the line at least asin(0.25) = 14.5 deg off the camera's line of sight, its angle Jacobian
+at most 4x (and its sensitivity to pixel noise at most 4x) that of the parallel pose.
+The QP's separation limit keeps the ratio above `min_fingertip_separation_ratio` (0.5,
+the Panda 0.85); below 0.25 the line points nearly at the camera and a fingertip marker
+starts to hide behind the other finger."""
+
+
+ANGLE_ROWS = [2, 5]
+"""Rows of the angle features in a 6-D stereo error."""
 
 
 def features_per_camera(with_angle: bool) -> int:
@@ -131,6 +149,18 @@ class CameraView:
     J: np.ndarray
     P_cam: np.ndarray
 
+    @property
+    def parallel_separation_px(self) -> float:
+        """`f L / Z`: the fingertips' image distance with the finger line parallel to the image plane."""
+        length_m = float(np.linalg.norm(self.P_cam[0] - self.P_cam[1]))
+        return 0.5 * (self.camera.fx + self.camera.fy) * length_m / float(np.mean(self.P_cam[:, 2]))
+
+    def angle_defined(self, fingertips_px: np.ndarray) -> bool:
+        """Whether the angle of fingertips `fingertips_px` (2, 2) [ideal px] in this camera is
+        servoed: at least `MIN_ANGLE_SEPARATION_RATIO` of `f L / Z` (and 1 px) apart."""
+        required = max(MIN_ANGLE_SEPARATION_RATIO * self.parallel_separation_px, MIN_FINGERTIP_SEPARATION_PX)
+        return float(np.linalg.norm(fingertips_px[0] - fingertips_px[1])) >= required
+
 
 class StereoView:
     """The model's fingertips in every camera at the robot's configuration, computed once
@@ -144,6 +174,14 @@ class StereoView:
     def update(self) -> None:
         """Recompute after the robot's configuration changed."""
         self.views = tuple(CameraView(cam, *_fingertips_in_camera(self.robot, cam)) for cam in self.cameras)
+
+    def angle_defined(self, measured_px: Sequence[np.ndarray]) -> bool:
+        """Whether the angle is servoed this frame: in every camera both the measured
+        fingertips `measured_px` (per camera (2, 2), ideal px) and the model's are far enough apart."""
+        if not self.views:
+            raise InvalidInputError("StereoView has not been updated at this configuration")
+        return all(v.angle_defined(v.px) and v.angle_defined(px)
+                   for v, px in zip(self.views, measured_px, strict=True))
 
     def features(self, with_angle: bool) -> tuple[np.ndarray, np.ndarray]:
         """Model features `s` (k,) and their Jacobian `ds/dq` (k, nv)."""

@@ -14,6 +14,7 @@ class StatusCode(Enum):
     UNREACHABLE = "unreachable"
     FEATURE_LOST = "feature_lost"
     FOV_RELAXED = "fov_relaxed"
+    ANGLE_DROPPED = "angle_dropped"
     QP_FAILED = "qp_failed"
 
     @property
@@ -23,7 +24,7 @@ class StatusCode(Enum):
     @property
     def is_moving_to_target(self) -> bool:
         """True when the command drives toward the target (not braking to a stop)."""
-        return self in (StatusCode.SERVOING, StatusCode.FOV_RELAXED)
+        return self in (StatusCode.SERVOING, StatusCode.FOV_RELAXED, StatusCode.ANGLE_DROPPED)
 
 
 _MESSAGES = {
@@ -33,5 +34,7 @@ _MESSAGES = {
     StatusCode.UNREACHABLE: "the image error stopped falling (target out of reach within the limits): holding",
     StatusCode.FEATURE_LOST: "a fingertip marker is not visible in an image: braking to a stop",
     StatusCode.FOV_RELAXED: "the field-of-view limit could not be met with the joint limits: it was relaxed this frame",
+    StatusCode.ANGLE_DROPPED: "the fingertips are too close together in an image for the angle feature "
+                              "(the finger line points nearly at a camera): servoing the points alone this frame",
     StatusCode.QP_FAILED: "the QP solver found no solution: braking to a stop",
 }

@@ -8,6 +8,10 @@ not built, braking while halted, holding or grasping, so a sim in lockstep never
 waits); no fresh pair or joint state for `stale_timeout_s` halts (`stale_images`,
 `stale_joint_state`), braking at the acceleration limit, and the service resumes by
 itself when input returns. The one service state is `state` (`ServiceState`).
+
+Each frame pair's command is for the interval between its stamp and the previous answered
+pair's (the robot's clock: a dropped pair, or cameras slower than `control_period_s`,
+lengthen it), which the controller bounds (`qpservo.control.controller.bounded_period`).
 """
 
 from __future__ import annotations
@@ -47,6 +51,8 @@ FINGER_STILL_M_S = 0.005
 """Finger speed below which a gripper action counts as settled [m/s or rad/s]."""
 HALT_REASONS = {StatusCode.UNREACHABLE: "unreachable", StatusCode.FEATURE_LOST: "feature_lost",
                 StatusCode.QP_FAILED: "qp_failed"}
+SERVING_NOTES = {StatusCode.ANGLE_DROPPED: "angle_dropped"}
+"""The status `reason` while servoing with less than was asked (the points without the angle)."""
 
 
 class ServoCore:
@@ -71,6 +77,8 @@ class ServoCore:
         self._joint_state: JointState | None = None
         self._joint_state_mono_s = -math.inf
         self._frame_mono_s: float | None = None
+        self._answered_stamp_s: float | None = None
+        """The stamp of the last frame pair answered (robot clock) [s]."""
         self._stale_command_mono_s = -math.inf
         self._answered: tuple[float, float | None, dict[str, float]] | None = None
         self._last_id_ns = 0
@@ -221,30 +229,34 @@ class ServoCore:
         left = frame.left
         self.frame.seq, self.frame.stamp_s = left.seq, left.stamp
         self._answered = (frame.arrival_mono_s, None, {})
+        previous_s, self._answered_stamp_s = self._answered_stamp_s, left.stamp
+        dt_s = None if previous_s is None else left.stamp - previous_s
         if self.controller is None:
             return self.brake()
         joint_state = self._joint_state
         if joint_state is None or joint_state_stale(joint_state, self._joint_state_mono_s, left.seq, inputs.mono_s,
                                                     self.config.service.stale_timeout_s):
             self.state = ServiceState(State.HALTED, "stale_joint_state")
-            return self.controller.brake()
+            return self.controller.brake(dt_s)
         observation, followed = self.observer.observe(frame, joint_state, self.mission, self.controller.cameras)
         if followed is not None and self.controller.target is not None:
             left_px, right_px = ((float(p[0]), float(p[1])) for p in followed)
             self.frame.target_px = (left_px, right_px)
             self.controller.retarget(left_px, right_px)
         perceived_s = self.stopwatch()
-        command = self._decide(observation, left.stamp, inputs.wall_s, out)
+        command = self._decide(observation, left.stamp, dt_s, inputs.wall_s, out)
         decided_s = self.stopwatch()
         self._answered = (frame.arrival_mono_s, decided_s, {
             "wait": (start_s - frame.arrival_mono_s) * 1e3, "perception": (perceived_s - start_s) * 1e3,
             "control": (decided_s - perceived_s) * 1e3})
         return command
 
-    def _decide(self, observation: Observation, stamp_s: float, wall_s: float, out: Outputs) -> Command:
-        """Run the controller and turn its status into the service state. Gripper actions
-        are timed on the frame's stamp `stamp_s` (the robot's clock), not the service's:
-        the fingers settle in robot time, however fast a lockstep sim runs."""
+    def _decide(self, observation: Observation, stamp_s: float, dt_s: float | None, wall_s: float,
+                out: Outputs) -> Command:
+        """Run the controller for the period `dt_s` since the last answered pair (None: the
+        first) and turn its status into the service state. Gripper actions are timed on the
+        frame's stamp `stamp_s` (the robot's clock), not the service's: the fingers settle in
+        robot time, however fast a lockstep sim runs."""
         assert self.controller is not None
         mission, s = self.mission, self.config.service
         if mission.grasp is not None:
@@ -253,17 +265,17 @@ class ServoCore:
                 self._start_active()
         if mission.stopped or mission.grasp is not None:
             self.state = ServiceState(State.HALTED, "stopped") if mission.stopped else ServiceState(State.GRASPING)
-            return self.controller.brake()
+            return self.controller.brake(dt_s)
         if mission.active is None:
             tracking = mission.reached is not None and self.followers.keep_reached
             if self.controller.target is not None and not tracking:
                 self.controller.set_target(None)
-            command, status = self.controller.step(observation)
+            command, status = self.controller.step(observation, dt_s)
             if tracking:  # still servoing the reached target's error: report it
                 self.frame.controller = status
             self.state = ServiceState(State.CONVERGED if mission.reached is not None else State.IDLE)
             return command
-        command, status = self.controller.step(observation)
+        command, status = self.controller.step(observation, dt_s)
         self.frame.controller = status
         if status.code is StatusCode.CONVERGED:
             self.state = ServiceState(State.CONVERGED)
@@ -278,7 +290,7 @@ class ServoCore:
         elif status.code in HALT_REASONS:
             self.state = ServiceState(State.HALTED, HALT_REASONS[status.code])
         else:
-            self.state = ServiceState(State.SERVOING)
+            self.state = ServiceState(State.SERVOING, SERVING_NOTES.get(status.code))
         return command
 
 

@@ -27,7 +27,8 @@ class State(Enum):
 
 @dataclass(frozen=True)
 class ServiceState:
-    """The one state the service is in, and why (the reason of a halt or a fault)."""
+    """The one state the service is in, and why (the reason of a halt or a fault; while
+    servoing, what is not servoed: `angle_dropped`)."""
 
     state: State
     reason: str | None = None

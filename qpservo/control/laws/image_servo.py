@@ -4,9 +4,9 @@ Progress is measured in the images: within tolerance when every camera's point e
 at most `tolerance_px` (and every angle error at most `tolerance_angle_deg`), and the
 error reduced is `|| W e ||` with the image task's weights `W`. While servoing (or
 tracking after convergence, `after_convergence = "track"`) the frame's image task is
-built from the measured error and the model's Jacobian, computed once; when the model's
-finger line points at a camera the angle is undefined there and the points alone are
-servoed that frame.
+built from the measured error and the model's Jacobian, computed once. A frame whose
+angle the controller dropped (`Frame.angle_dropped`: the finger line points nearly at a
+camera, measured or in the model) servoes the points alone and is never within tolerance.
 """
 
 from __future__ import annotations
@@ -21,10 +21,6 @@ from qpservo.control.laws.law import Frame
 from qpservo.control.progress import ProgressTracker
 from qpservo.control.status import StatusCode
 from qpservo.control.tasks import StereoImageTask, image_task_cost
-from qpservo.errors import DegenerateFeatureError
-
-ANGLE_ROWS = [2, 5]
-"""Rows of the angle features in a 6-D stereo error."""
 
 
 class ImageServo:
@@ -42,7 +38,7 @@ class ImageServo:
         """This frame's code, and the image task to servo (None: brake)."""
         c = self.config
         error, with_angle = frame.error, frame.with_angle
-        within = bool(np.all(pixel_error_norms(error, with_angle) <= frame.tolerance_px))
+        within = bool(np.all(pixel_error_norms(error, with_angle) <= frame.tolerance_px)) and not frame.angle_dropped
         if with_angle:
             within &= bool(np.all(np.abs(error[2::3]) <= math.radians(c.tolerance_angle_deg)))
         weighted = float(np.linalg.norm(self._cost[with_angle] * error))
@@ -50,11 +46,7 @@ class ImageServo:
         tracking = code is StatusCode.CONVERGED and c.after_convergence is AfterConvergence.TRACK
         if code is not StatusCode.SERVOING and not tracking:
             return code, None
-        try:
-            _, J = frame.view.features(with_angle)
-        except DegenerateFeatureError:  # the model's finger line points at a camera
-            error, with_angle = np.delete(error, ANGLE_ROWS), False
-            _, J = frame.view.features(with_angle)
+        _, J = frame.view.features(with_angle)
         dt = frame.dt_s
         return code, StereoImageTask(
             error,

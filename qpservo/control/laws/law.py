@@ -26,8 +26,8 @@ class Frame:
     """What a law is given each servo frame (the model is at the measured joint positions).
 
     Attributes:
-        error: measured stereo error `e = s - s*` [px, rad], laid out as the target.
-        with_angle: whether the target (and `error`) has the angle features.
+        error: measured stereo error `e = s - s*` [px, rad]: 6 entries with angles, else 4.
+        with_angle: whether `error` has the angle features.
         tolerance_px: each camera's point error counted as reached.
         target_s: the target features (undistorted px, rad), left over right.
         view: the model's fingertips in every camera, updated for this frame.
@@ -36,6 +36,8 @@ class Frame:
         boxes: their velocity boxes by name [rad/s], what commands are clipped to.
         dt_s: the period this frame's command is for (the measured frame interval,
             bounded: `qpservo.control.controller.bounded_period`) [s].
+        angle_dropped: the target has an angle, but it is not servoed this frame (the finger
+            line points nearly at a camera: `StereoView.angle_defined`); `error` is the points'.
     """
 
     error: np.ndarray
@@ -47,6 +49,7 @@ class Frame:
     joint_limits: tuple[mink.Limit, ...]
     boxes: Mapping[str, Box]
     dt_s: float
+    angle_dropped: bool = False
 
 
 @dataclass(frozen=True)
@@ -63,7 +66,8 @@ class LawResult:
     """A law's decision for one frame.
 
     Attributes:
-        code: SERVOING, or why not (CONVERGED, UNREACHABLE, FOV_RELAXED, QP_FAILED, ...).
+        code: SERVOING, or why not (CONVERGED, UNREACHABLE, FOV_RELAXED, QP_FAILED, ...);
+            the controller reports a SERVOING frame without its angle as ANGLE_DROPPED.
         velocity_rad_s: the controlled joints' velocity, or None to brake.
         solve_us: time spent building and solving a QP [us] (0 without one).
         active_limits: limits the solution touches (`velocity:joint1`, `fov`, ...).
@@ -83,11 +87,6 @@ class ControlLaw(Protocol):
     @property
     def solver(self) -> str:
         """What the status reports as the solver (the QP backend, or `pinv`)."""
-        ...
-
-    @property
-    def bounded(self) -> bool:
-        """Whether its velocities are held to the joint velocity box while servoing."""
         ...
 
     def reset(self) -> None:

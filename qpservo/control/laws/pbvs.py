@@ -25,8 +25,6 @@ from qpservo.robot import RobotModel
 class PBVSLaw:
     """Triangulate once per target, then servo the model's TCP to the point."""
 
-    bounded = True
-
     def __init__(
         self, robot: RobotModel, cameras: tuple[PinholeCamera, PinholeCamera], config: ControllerConfig
     ) -> None:
@@ -46,7 +44,7 @@ class PBVSLaw:
 
     def command(self, frame: Frame) -> LawResult:
         c = self.config
-        if frame.with_angle:
+        if frame.with_angle or frame.angle_dropped:
             raise InvalidInputError("pbvs mode servos points only: send targets without angle_deg")
         if self.point_w is None:
             self.point_w = triangulate(self.robot, self.cameras, frame.target_s[:2], frame.target_s[2:4])

@@ -39,7 +39,6 @@ class PinvLaw:
     """`v = -(gain / dt) J^# e` with damped least squares `J^#`."""
 
     solver = "pinv"
-    bounded = True
 
     def __init__(self, robot: RobotModel, config: ControllerConfig) -> None:
         self.dofs = robot.controlled_dofs

@@ -18,8 +18,6 @@ from qpservo.robot import RobotModel
 class QPLaw:
     """The image task in the limited QP."""
 
-    bounded = True
-
     def __init__(self, robot: RobotModel, config: ControllerConfig) -> None:
         self.image = ImageServo(config)
         self.ik = LimitedIK(robot, config)
