@@ -31,6 +31,15 @@ class ControlMode(enum.StrEnum):
     """Baseline: triangulate the target once, servo the model's TCP there under the limits."""
 
 
+class GainSchedule(enum.StrEnum):
+    """How the image task's gain is chosen each frame (`qpservo.control.gain`)."""
+
+    FIXED = "fixed"
+    """`alpha` at every error."""
+    ADAPTIVE = "adaptive"
+    """ViSP's adaptive gain: `alpha_at_zero` at zero error, falling to `alpha` at large ones."""
+
+
 class AfterConvergence(enum.StrEnum):
     """What the controller does once a target is reached."""
 
@@ -68,7 +77,14 @@ class ControllerConfig:
         solver: a qpsolvers backend name (`osqp`, `daqp`, `proxqp`, ...).
         solver_eps: absolute and relative tolerance passed to the solver.
         control_period_s: time each command is applied for (the camera frame period).
-        alpha: fraction of the image error corrected per period (mink task gain).
+        alpha: fraction of the image error corrected per period (mink task gain); with
+            the adaptive gain, the fraction at large errors.
+        gain_schedule: `fixed` (`alpha`) or `adaptive` (ViSP's `vpAdaptiveGain`,
+            `alpha(x) = (a0 - alpha) exp(-a0' x / (a0 - alpha)) + alpha` with `x = || W e ||`
+            [px], `a0 = alpha_at_zero`, `a0' = alpha_slope_per_px`; image laws only).
+        alpha_at_zero: the adaptive gain at zero error (>= alpha).
+        alpha_slope_per_px: how fast the adaptive gain falls from `alpha_at_zero` at zero
+            error [1/px]: `(alpha_at_zero - alpha) / alpha_slope_per_px` px is its scale.
         max_feature_speed_px_s: cap on each camera's commanded feature speed.
         max_angle_speed_rad_s: cap on the commanded in-image angle speed.
         angle_weight_px_per_rad: weight of 1 rad of angle error against 1 px.
@@ -107,6 +123,9 @@ class ControllerConfig:
     solver_eps: float = 1e-5
     control_period_s: float = 1.0 / 30.0
     alpha: float = 0.12
+    gain_schedule: GainSchedule = GainSchedule.FIXED
+    alpha_at_zero: float = 0.3
+    alpha_slope_per_px: float = 0.018
     max_feature_speed_px_s: float = 300.0
     max_angle_speed_rad_s: float = 1.0
     angle_weight_px_per_rad: float = 100.0
@@ -136,7 +155,13 @@ class ControllerConfig:
         object.__setattr__(
             self, "after_convergence", parse_choice(AfterConvergence, "after_convergence", self.after_convergence)
         )
+        object.__setattr__(self, "gain_schedule", parse_choice(GainSchedule, "gain_schedule", self.gain_schedule))
         _check_range(self, "alpha", 0.0, 1.0, low_open=True)
+        _check_range(self, "alpha_at_zero", 0.0, 1.0, low_open=True)
+        if self.gain_schedule is GainSchedule.ADAPTIVE and self.alpha_at_zero < self.alpha:
+            raise InvalidConfigError(
+                f"alpha_at_zero must be >= alpha ({self.alpha}) with the adaptive gain, got {self.alpha_at_zero}"
+            )
         _check_range(self, "fov_gain", 0.0, 1.0, low_open=True)
         _check_range(self, "posture_gain", 0.0, 1.0)
         _check_range(self, "min_fingertip_separation_ratio", 0.0, 1.0)
@@ -148,7 +173,7 @@ class ControllerConfig:
             _check_range(self, name, 0.0, math.inf, low_open=True)
         for name in (
             "posture_cost", "damping_cost", "lm_damping", "position_margin_rad", "fov_margin_px",
-            "stall_min_improvement_px", "stall_min_improvement_frac", "velocity_feedback_1_s",
+            "stall_min_improvement_px", "stall_min_improvement_frac", "velocity_feedback_1_s", "alpha_slope_per_px",
         ):
             _check_range(self, name, 0.0, math.inf)
         if self.settle_frames < 1:

@@ -7,7 +7,15 @@ from pathlib import Path
 
 import pytest
 
-from qpservo.config import AfterConvergence, Config, ControllerConfig, ControlMode, ServiceConfig, load_config
+from qpservo.config import (
+    AfterConvergence,
+    Config,
+    ControllerConfig,
+    ControlMode,
+    GainSchedule,
+    ServiceConfig,
+    load_config,
+)
 from qpservo.errors import InvalidConfigError
 
 
@@ -51,3 +59,22 @@ def test_max_queue_must_be_a_whole_number_a_status_can_list(value: object) -> No
     with pytest.raises(InvalidConfigError, match=r"max_queue must be an integer in \[1, 4096\]"):
         ServiceConfig(max_queue=value)  # type: ignore[arg-type]
     assert ServiceConfig().max_queue == 32
+
+
+def test_the_adaptive_gain_is_configured_in_toml_and_reported_as_strings(tmp_path: Path) -> None:
+    path = tmp_path / "adaptive.toml"
+    path.write_text('[controller]\ngain_schedule = "adaptive"\nalpha_at_zero = 0.4\nalpha_slope_per_px = 0.03\n'
+                    "pinv_damping_px_per_rad = 2\n")
+    controller = load_config(path).controller
+    assert controller.gain_schedule is GainSchedule.ADAPTIVE
+    assert (controller.alpha_at_zero, controller.alpha_slope_per_px, controller.pinv_damping_px_per_rad) == (
+        0.4, 0.03, 2.0)
+    plain = json.loads(json.dumps(load_config(path).to_dict()))["controller"]  # the `{ns}/config` reply
+    assert plain["gain_schedule"] == "adaptive" and plain["alpha_at_zero"] == 0.4
+    assert Config().to_dict()["controller"]["gain_schedule"] == "fixed"
+    path.write_text('[controller]\ngain_schedule = "adaptive"\nalpha = 0.5\nalpha_at_zero = 0.4\n')
+    with pytest.raises(InvalidConfigError, match=r"alpha_at_zero must be >= alpha \(0.5\)"):
+        load_config(path)
+    path.write_text("[controller]\npinv_damping_px_per_rad = 0\n")
+    with pytest.raises(InvalidConfigError, match=r"pinv_damping_px_per_rad must be in \(0.0, inf\]"):
+        load_config(path)

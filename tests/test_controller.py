@@ -254,3 +254,19 @@ def test_a_measured_period_is_held_within_half_and_three_nominal_periods() -> No
     assert bounded_period(0.1 * nominal, nominal) == pytest.approx(0.5 * nominal)
     for nonsense in (0.0, -nominal, math.nan, math.inf):
         assert bounded_period(nonsense, nominal) == nominal
+
+
+def frames_to_converge(config: ControllerConfig, q_goal: np.ndarray) -> int:
+    world = KinematicWorld()
+    controller = Controller(RobotModel(world.spec), world.cameras, config)
+    controller.set_target(target_from(world, q_goal, True, tol_px=0.5))
+    statuses, _, _ = run(world, controller, 600)
+    assert statuses[-1].code is StatusCode.CONVERGED
+    return next(i for i, s in enumerate(statuses) if s.code is StatusCode.CONVERGED)
+
+
+def test_the_adaptive_gain_converges_in_fewer_frames() -> None:
+    q_goal = START_Q + np.array([0.05, 0.04, -0.03, 0.05, 0.02, -0.04, 0.03])
+    fixed = frames_to_converge(ControllerConfig(), q_goal)
+    adaptive = frames_to_converge(ControllerConfig(gain_schedule="adaptive"), q_goal)
+    assert adaptive < 0.8 * fixed, (adaptive, fixed)

@@ -2,7 +2,8 @@
 
 Progress is measured in the images: within tolerance when every camera's point error is
 at most `tolerance_px` (and every angle error at most `tolerance_angle_deg`), and the
-error reduced is `|| W e ||` with the image task's weights `W`. While servoing (or
+error reduced is `|| W e ||` with the image task's weights `W`, which also sets the
+adaptive gain (`qpservo.control.gain`). While servoing (or
 tracking after convergence, `after_convergence = "track"`) the frame's image task is
 built from the measured error and the model's Jacobian, computed once. A frame whose
 angle the controller dropped (`Frame.angle_dropped`: the finger line points nearly at a
@@ -17,6 +18,7 @@ import numpy as np
 
 from qpservo.config import AfterConvergence, ControllerConfig
 from qpservo.control.features import pixel_error_norms
+from qpservo.control.gain import image_gain
 from qpservo.control.laws.law import Frame
 from qpservo.control.progress import ProgressTracker
 from qpservo.control.status import StatusCode
@@ -52,7 +54,7 @@ class ImageServo:
             error,
             J,
             with_angle,
-            alpha=c.alpha,
+            alpha=image_gain(c, weighted),
             max_step_px=c.max_feature_speed_px_s * dt,
             max_step_rad=c.max_angle_speed_rad_s * dt,
             angle_weight_px_per_rad=c.angle_weight_px_per_rad,
