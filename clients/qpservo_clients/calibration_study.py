@@ -5,7 +5,8 @@ random directions drawn from `--seed`) while rendering with the true cameras. Th
 free-space reach (a point `REACH_LIFT_M` above the ball, no grasp) is run with:
 
     qp    stereo IBVS, the constrained QP (the product)
-    pinv  the paper's law, Eq. 8: qdot = -(alpha/dt) J^+ e, unconstrained
+    pinv  the paper's law, Eq. 8: qdot = -(alpha/dt) J^# e, J^# damped least squares, no
+          image limits (clipped to the joint box like every law)
     pbvs  triangulate the clicks with the believed (wrong) cameras, servo the model TCP there
 
 Measured from `sim/truth` (evaluation side only) once the method stops:
@@ -37,7 +38,7 @@ from qpservo_clients.scripted import true_cameras
 REACH_LIFT_M = 0.10
 REACH = Scenario("calibration-reach", "panda", "ball-1", (Step("ball", lift_m=REACH_LIFT_M, label="reach"),),
                  "calibration study")
-METHODS: dict[str, str] = {"qp": "stereo IBVS (QP)", "pinv": "pseudo-inverse, Eq. 8", "pbvs": "PBVS baseline"}
+METHODS: dict[str, str] = {"qp": "stereo IBVS (QP)", "pinv": "damped pseudo-inverse, Eq. 8", "pbvs": "PBVS baseline"}
 FULL_LEVELS: tuple[tuple[float, float], ...] = ((0.0, 0.0), (10.0, 1.0), (20.0, 2.0), (50.0, 5.0))
 QUICK_LEVELS: tuple[tuple[float, float], ...] = ((0.0, 0.0), (20.0, 2.0))
 IBVS_MAX_ERROR_MM = 5.0

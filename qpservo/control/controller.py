@@ -33,11 +33,11 @@ from qpservo.camera import PinholeCamera
 from qpservo.config import ControllerConfig, ControlMode
 from qpservo.control.controller_io import Command, ControllerStatus, Observation, StereoTarget
 from qpservo.control.features import (
-    ANGLE_ROWS,
     StereoView,
     check_fingertips,
     measured_stereo_features,
     pixel_error_norms,
+    point_rows,
     stereo_error,
 )
 from qpservo.control.laws.law import ControlLaw, Frame, LawResult, QPInputs
@@ -199,11 +199,11 @@ class Controller:
         try:
             self.view.update()
         except InvalidCameraError:  # the model puts a fingertip behind a camera: no Jacobian
-            error = stereo_error(measured_stereo_features(measured, False), self._points(target_s), False)
+            error = stereo_error(measured_stereo_features(measured, False), point_rows(target_s), False)
             return LawResult(StatusCode.QP_FAILED), error, False
         with_angle = target.with_angle and self.view.angle_defined(measured)
         error = stereo_error(
-            measured_stereo_features(measured, with_angle), target_s if with_angle else self._points(target_s),
+            measured_stereo_features(measured, with_angle), target_s if with_angle else point_rows(target_s),
             with_angle,
         )
         if math.isnan(self._initial_error_norm_px):
@@ -216,10 +216,6 @@ class Controller:
         if dropped and result.code is StatusCode.SERVOING:
             result = dataclasses.replace(result, code=StatusCode.ANGLE_DROPPED)
         return result, error, with_angle
-
-    def _points(self, target_s: np.ndarray) -> np.ndarray:
-        """The point rows (4) of the target features."""
-        return np.delete(target_s, ANGLE_ROWS) if len(target_s) == 6 else target_s
 
     def joint_limits(
         self, v_prev: np.ndarray, dt_s: float | None = None

@@ -53,10 +53,6 @@ the Panda 0.85); below 0.25 the line points nearly at the camera and a fingertip
 starts to hide behind the other finger."""
 
 
-ANGLE_ROWS = [2, 5]
-"""Rows of the angle features in a 6-D stereo error."""
-
-
 def features_per_camera(with_angle: bool) -> int:
     return 3 if with_angle else 2
 
@@ -212,6 +208,11 @@ def stereo_error(s: np.ndarray, s_target: np.ndarray, with_angle: bool) -> np.nd
     if with_angle:
         e[2::3] = wrap_line_angle(e[2::3])
     return e
+
+
+def point_rows(s: np.ndarray) -> np.ndarray:
+    """The point entries (4) of stereo features or errors, with or without the angles."""
+    return np.delete(s, [2, 5]) if len(s) == 6 else np.asarray(s)
 
 
 def pixel_error_norms(e: np.ndarray, with_angle: bool) -> np.ndarray:
