@@ -72,9 +72,14 @@ def test_the_adaptive_gain_is_configured_in_toml_and_reported_as_strings(tmp_pat
     plain = json.loads(json.dumps(load_config(path).to_dict()))["controller"]  # the `{ns}/config` reply
     assert plain["gain_schedule"] == "adaptive" and plain["alpha_at_zero"] == 0.4
     assert Config().to_dict()["controller"]["gain_schedule"] == "fixed"
-    path.write_text('[controller]\ngain_schedule = "adaptive"\nalpha = 0.5\nalpha_at_zero = 0.4\n')
-    with pytest.raises(InvalidConfigError, match=r"alpha_at_zero must be >= alpha \(0.5\)"):
-        load_config(path)
-    path.write_text("[controller]\npinv_damping_px_per_rad = 0\n")
-    with pytest.raises(InvalidConfigError, match=r"pinv_damping_px_per_rad must be in \(0.0, inf\]"):
+
+
+@pytest.mark.parametrize(("table", "match"), [
+    ('gain_schedule = "adaptive"\nalpha = 0.5\nalpha_at_zero = 0.4', r"alpha_at_zero must be >= alpha \(0.5\)"),
+    ("pinv_damping_px_per_rad = 0", r"pinv_damping_px_per_rad must be in \(0.0, inf\]"),
+])
+def test_bad_gains_in_a_file_are_refused(tmp_path: Path, table: str, match: str) -> None:
+    path = tmp_path / "bad.toml"
+    path.write_text(f"[controller]\n{table}\n")
+    with pytest.raises(InvalidConfigError, match=match):
         load_config(path)
