@@ -75,3 +75,20 @@ def test_true_triangulation_recovers_a_point_from_its_true_pixels() -> None:
         R, p = cam.T_parent_cam[:3, :3], cam.T_parent_cam[:3, 3]
         pixels.append(cam.project(R.T @ (point - p)).tolist())
     assert np.allclose(triangulate_world(cameras, pixels[0], pixels[1]), point, atol=1e-6)
+
+
+@pytest.mark.slow
+def test_the_damped_eq_8_baseline_passes_a_paper_trial_served_with_its_config(tmp_path: Path) -> None:
+    """`qpservo eval --config`: the pinv law (damped least squares) picks and lifts the ball of
+    Table I trial 1; the undamped pseudo-inverse halted `unreachable` on its first target."""
+    config = tmp_path / "pinv.toml"
+    config.write_text('[controller]\nmode = "pinv"\nmin_fingertip_separation_ratio = 0.85\n')
+    out = tmp_path / "eval"
+    code = main(["eval", "--no-calibration", "--no-atlas", "--trials", "1", "--scenarios", "panda-ball",
+                 "--config", str(config), "--out", str(out)])
+    results = json.loads((out / "results.json").read_text())
+    assert results["settings"]["config"] == str(config)
+    [trial] = results["trials"]
+    assert trial["passed"], trial["failures"]
+    assert code == 0
+    assert [t["reached"] for t in trial["targets"]] == [True, True, True]

@@ -1,4 +1,4 @@
-"""`qpservo eval [--out DIR] [--trials N] [--seed S] [--quick]`: the paper's section IV (B-D)
+"""`qpservo eval [--out DIR] [--trials N] [--seed S] [--quick] [--config FILE]`: the paper's section IV (B-D)
 as trials through the real service, sim and Zenoh path, plus the calibration-error study,
 plus Atlas walk-then-reach (IV-E, Table V: `atlas-walk` per seed and 20 random starts).
 
@@ -44,6 +44,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="Atlas (Table V) random starting arm configurations and walk ends (default 20, "
                              "--quick: 2; 0 skips the random starts; the atlas-walk trials run --trials times)")
     parser.add_argument("--no-atlas", action="store_true", help="skip the Atlas walk-then-reach trials")
+    parser.add_argument("--config", type=Path, metavar="FILE",
+                        help="serve the paper trials with this configuration TOML (e.g. [controller] mode = "
+                             '"pinv" or gain_schedule = "adaptive"; default: the robot\'s own)')
 
 
 def run(args: argparse.Namespace) -> int:
@@ -69,7 +72,8 @@ def run(args: argparse.Namespace) -> int:
         bar.update(1)
 
     started = time.monotonic()
-    trials = paper_trials(out, seeds, scenarios, on_status=status, on_done=done)
+    serve_args = ("--config", str(args.config)) if args.config else ()
+    trials = paper_trials(out, seeds, scenarios, on_status=status, on_done=done, serve_args=serve_args)
     paper_s = time.monotonic() - started
     study = [] if args.no_calibration else calibration_study.run_study(out, levels, seeds, on_status=status,
                                                                        on_done=done)
@@ -77,7 +81,8 @@ def run(args: argparse.Namespace) -> int:
     if study:
         calibration_study.plot(study, out / "calibration_study.png")
     figures = {t["folder"]: sorted(str(p.relative_to(out)) for p in Path(t["folder"]).glob("*.png")) for t in trials}
-    settings = {"trials": n, "seeds": seeds, "quick": bool(args.quick), "calibration_levels_mm_deg": list(levels)}
+    settings = {"trials": n, "seeds": seeds, "quick": bool(args.quick), "calibration_levels_mm_deg": list(levels),
+                "config": str(args.config) if args.config else None}
     timing = {"paper_trials_s": paper_s, "total_s": time.monotonic() - started}
     (out / "results.json").write_text(json.dumps(
         {"settings": settings, "timing": timing, "trials": trials, "calibration_study": study,

@@ -199,8 +199,10 @@ def run_trial(scenario: Scenario, seed: int, out_dir: Path, limits: JointLimits,
 
 def paper_trials(out_dir: Path, seeds: list[int], scenarios: tuple[str, ...] = PAPER_SCENARIOS,
                  on_status: Callable[[str, ServiceStatus], None] | None = None,
-                 on_done: Callable[[dict[str, Any]], None] | None = None) -> list[dict[str, Any]]:
-    """Every scenario of `scenarios` once per seed; trial folders `out_dir/trials/NAME-sSEED`."""
+                 on_done: Callable[[dict[str, Any]], None] | None = None,
+                 serve_args: tuple[str, ...] = ()) -> list[dict[str, Any]]:
+    """Every scenario of `scenarios` once per seed; trial folders `out_dir/trials/NAME-sSEED`;
+    `serve_args` are handed to `qpservo serve` (e.g. `--config FILE`)."""
     limits: dict[str, JointLimits] = {}
     results = []
     for name in scenarios:
@@ -211,7 +213,7 @@ def paper_trials(out_dir: Path, seeds: list[int], scenarios: tuple[str, ...] = P
             label = f"{name} s{seed}"
             progress = (lambda s, label=label: on_status(label, s)) if on_status is not None else None
             summary = run_trial(scenario, seed, out_dir / "trials" / f"{name}-s{seed}", limits[scenario.scene],
-                                progress=progress)
+                                progress=progress, serve_args=serve_args)
             results.append(summary)
             if on_done is not None:
                 on_done(summary)
