@@ -1,4 +1,4 @@
-"""`PinvLaw`: the paper's law (Eq. 8), the unconstrained baseline, as damped least squares.
+"""`PinvLaw`: the paper's law (Eq. 8), the baseline without image limits, as damped least squares.
 
     v = -(gain / dt) J^# e,    J^# = (W J)^T ((W J)(W J)^T + lambda^2 I)^-1 W
 
