@@ -9,7 +9,7 @@ whose Jacobian is `d(u, v)/dP_cam = [[fx/Z, 0, -fx X/Z^2], [0, fy/Z, -fy Y/Z^2]]
 
 Measured pixels carry lens distortion `D = [k1, k2, p1, p2, k3]` (OpenCV's model);
 `undistort_pixels` maps them to ideal pixels, so servoing happens in ideal pixels
-and the Jacobian above stays exact.
+and the Jacobian above stays exact; `distort_pixels` is its inverse (ideal to measured).
 """
 
 from __future__ import annotations
@@ -26,8 +26,11 @@ from qpservo.errors import InvalidCameraError
 SIDES = ("left", "right")
 """The two cameras of a stereo pair, in the order every list of them follows."""
 
-MIN_DEPTH_M = 1e-3
-"""Points closer than this to the image plane (or behind it) cannot be projected."""
+MIN_DEPTH_M = 0.05
+"""Points closer than this to the image plane (or behind it) are not projected: a camera's
+near plane. Nothing nearer is seen (the sim's cameras clip at MuJoCo's `znear` x extent,
+5.5 cm in the Panda scenes, 6.7 cm in Atlas's; a real lens does not focus that close),
+and the projection Jacobian grows as `f / Z^2` towards the lens."""
 
 
 def _as_matrix(value: Any, shape: tuple[int, ...], name: str) -> np.ndarray:
@@ -167,6 +170,16 @@ class PinholeCamera:
             return px.copy()
         ideal = cv2.undistortPoints(px.reshape(-1, 1, 2), self.K, self.D, P=self.K)
         return np.asarray(ideal.reshape(-1, 2))
+
+    def distort_pixels(self, px: np.ndarray) -> np.ndarray:
+        """Map ideal pinhole pixels (N, 2) to the measured (distorted) pixels they are seen at."""
+        px = np.atleast_2d(np.asarray(px, dtype=float))
+        if not self.has_distortion:
+            return px.copy()
+        normalised = np.column_stack([(px[:, 0] - self.cx) / self.fx, (px[:, 1] - self.cy) / self.fy,
+                                      np.ones(len(px))])
+        measured, _ = cv2.projectPoints(normalised.reshape(-1, 1, 3), np.zeros(3), np.zeros(3), self.K, self.D)
+        return np.asarray(measured.reshape(-1, 2))
 
     def contains(self, px: np.ndarray, margin_px: float = 0.0) -> np.ndarray:
         """Which pixels (N, 2) lie at least `margin_px` inside the image (pixel centres)."""

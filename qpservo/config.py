@@ -26,9 +26,18 @@ class ControlMode(enum.StrEnum):
     QP = "qp"
     """The constrained QP (every limit)."""
     PINV = "pinv"
-    """The paper's law (Eq. 8), `v = -(alpha / dt) J^+ e`, no limits."""
+    """The paper's law (Eq. 8), `v = -(alpha / dt) J^+ e` (damped least squares), clipped to the joint box."""
     PBVS = "pbvs"
     """Baseline: triangulate the target once, servo the model's TCP there under the limits."""
+
+
+class GainSchedule(enum.StrEnum):
+    """How the image task's gain is chosen each frame (`qpservo.control.gain`)."""
+
+    FIXED = "fixed"
+    """`alpha` at every error."""
+    ADAPTIVE = "adaptive"
+    """ViSP's adaptive gain: `alpha_at_zero` at zero error, falling to `alpha` at large ones."""
 
 
 class AfterConvergence(enum.StrEnum):
@@ -61,19 +70,30 @@ class ControllerConfig:
     """Gains, weights, limit margins and tolerances of `Controller`.
 
     Attributes:
-        mode: `qp` (the constrained QP), `pinv` (the paper's law, Eq. 8, no limits), or
+        mode: `qp` (the constrained QP), `pinv` (the paper's law, Eq. 8, as damped least
+            squares, its command clipped to the joint velocity box), or
             `pbvs` (baseline: triangulate the target with the calibration, servo the
             model's TCP to it under the same limits; points only).
         solver: a qpsolvers backend name (`osqp`, `daqp`, `proxqp`, ...).
         solver_eps: absolute and relative tolerance passed to the solver.
         control_period_s: time each command is applied for (the camera frame period).
-        alpha: fraction of the image error corrected per period (mink task gain).
+        alpha: fraction of the image error corrected per period (mink task gain); with
+            the adaptive gain, the fraction at large errors.
+        gain_schedule: `fixed` (`alpha`) or `adaptive` (ViSP's `vpAdaptiveGain`,
+            `alpha(x) = (a0 - alpha) exp(-a0' x / (a0 - alpha)) + alpha` with `x = || W e ||`
+            [px], `a0 = alpha_at_zero`, `a0' = alpha_slope_per_px`; image laws only).
+        alpha_at_zero: the adaptive gain at zero error (>= alpha).
+        alpha_slope_per_px: how fast the adaptive gain falls from `alpha_at_zero` at zero
+            error [1/px]: `(alpha_at_zero - alpha) / alpha_slope_per_px` px is its scale.
         max_feature_speed_px_s: cap on each camera's commanded feature speed.
         max_angle_speed_rad_s: cap on the commanded in-image angle speed.
         angle_weight_px_per_rad: weight of 1 rad of angle error against 1 px.
         posture_cost: weight of the posture task that keeps the null space near the start.
         posture_gain: fraction of the posture error corrected per period.
         damping_cost: weight of joint-velocity damping [px per rad].
+        pinv_damping_px_per_rad: `pinv` mode's damping `lambda` of `J^+` (damped least
+            squares, `qpservo.control.laws.pinv`): directions the features move less than
+            `lambda` px per rad are not chased.
         lm_damping: Levenberg-Marquardt damping of the image task (mink), scaled by the
             squared step error: tames joint speeds near singular, out-of-reach targets.
         position_margin_rad: distance kept from every joint's range.
@@ -103,6 +123,9 @@ class ControllerConfig:
     solver_eps: float = 1e-5
     control_period_s: float = 1.0 / 30.0
     alpha: float = 0.12
+    gain_schedule: GainSchedule = GainSchedule.FIXED
+    alpha_at_zero: float = 0.3
+    alpha_slope_per_px: float = 0.018
     max_feature_speed_px_s: float = 300.0
     max_angle_speed_rad_s: float = 1.0
     angle_weight_px_per_rad: float = 100.0
@@ -110,6 +133,7 @@ class ControllerConfig:
     posture_gain: float = 0.02
     damping_cost: float = 0.5
     lm_damping: float = 1.0
+    pinv_damping_px_per_rad: float = 1.0
     position_margin_rad: float = 0.05
     fov_margin_px: float = 12.0
     fov_gain: float = 0.2
@@ -131,19 +155,25 @@ class ControllerConfig:
         object.__setattr__(
             self, "after_convergence", parse_choice(AfterConvergence, "after_convergence", self.after_convergence)
         )
+        object.__setattr__(self, "gain_schedule", parse_choice(GainSchedule, "gain_schedule", self.gain_schedule))
         _check_range(self, "alpha", 0.0, 1.0, low_open=True)
+        _check_range(self, "alpha_at_zero", 0.0, 1.0, low_open=True)
+        if self.gain_schedule is GainSchedule.ADAPTIVE and self.alpha_at_zero < self.alpha:
+            raise InvalidConfigError(
+                f"alpha_at_zero must be >= alpha ({self.alpha}) with the adaptive gain, got {self.alpha_at_zero}"
+            )
         _check_range(self, "fov_gain", 0.0, 1.0, low_open=True)
         _check_range(self, "posture_gain", 0.0, 1.0)
         _check_range(self, "min_fingertip_separation_ratio", 0.0, 1.0)
         for name in (
             "solver_eps", "control_period_s", "max_feature_speed_px_s", "max_angle_speed_rad_s",
-            "angle_weight_px_per_rad", "tolerance_px",
+            "angle_weight_px_per_rad", "pinv_damping_px_per_rad", "tolerance_px",
             "max_tcp_speed_m_s", "pbvs_tolerance_m", "tolerance_angle_deg", "stall_window_s",
         ):
             _check_range(self, name, 0.0, math.inf, low_open=True)
         for name in (
             "posture_cost", "damping_cost", "lm_damping", "position_margin_rad", "fov_margin_px",
-            "stall_min_improvement_px", "stall_min_improvement_frac", "velocity_feedback_1_s",
+            "stall_min_improvement_px", "stall_min_improvement_frac", "velocity_feedback_1_s", "alpha_slope_per_px",
         ):
             _check_range(self, name, 0.0, math.inf)
         if self.settle_frames < 1:
