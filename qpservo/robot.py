@@ -241,7 +241,7 @@ class RobotModel:
         """World position (3,) and rotation (3, 3) of `world`, a site or a body."""
         if frame == WORLD_FRAME:
             return np.zeros(3), np.eye(3)
-        kind, idx = self._frame(frame)
+        kind, idx = self.frame_id(frame)
         if kind == "site":
             return self.data.site_xpos[idx].copy(), self.data.site_xmat[idx].reshape(3, 3).copy()
         return self.data.xpos[idx].copy(), self.data.xmat[idx].reshape(3, 3).copy()
@@ -254,12 +254,13 @@ class RobotModel:
         """World-frame Jacobians (3, nv) of a point fixed to `frame`: linear and angular."""
         if frame == WORLD_FRAME:
             return np.zeros((3, self.nv)), np.zeros((3, self.nv))
-        kind, idx = self._frame(frame)
+        kind, idx = self.frame_id(frame)
         body = int(self.model.site_bodyid[idx]) if kind == "site" else idx
         mujoco.mj_jac(self.model, self.data, self._jacp, self._jacr, np.asarray(point_world, float), body)
         return self._jacp.copy(), self._jacr.copy()
 
-    def _frame(self, frame: str) -> tuple[str, int]:
+    def frame_id(self, frame: str) -> tuple[str, int]:
+        """(`site` or `body`, its MuJoCo id) of a frame name (not `world`)."""
         sid = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_SITE, frame)
         if sid >= 0:
             return "site", sid

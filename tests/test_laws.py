@@ -3,7 +3,6 @@
 
 from __future__ import annotations
 
-import mink
 import numpy as np
 import pytest
 
@@ -11,10 +10,12 @@ from qpservo.config import AfterConvergence, ControllerConfig, ControlMode
 from qpservo.control.controller import Controller, make_law
 from qpservo.control.features import StereoView, model_stereo_features, pixel_error_norms
 from qpservo.control.laws.law import Frame
-from qpservo.control.laws.limited_ik import BuiltLimit, active_limits
+from qpservo.control.laws.limited_ik import active_limits
+from qpservo.control.laws.mink_reference import mink_inputs
 from qpservo.control.laws.pbvs import PBVSLaw
 from qpservo.control.laws.pinv import PinvLaw
 from qpservo.control.laws.qp import QPLaw
+from qpservo.control.shaping import intersect_boxes
 from qpservo.control.status import StatusCode
 from qpservo.control.tasks import StereoImageTask
 from qpservo.control.triangulation import triangulate
@@ -44,8 +45,9 @@ def frame(robot: RobotModel, target_s: np.ndarray, with_angle: bool, v_prev: np.
     view.update()
     error = view.features(with_angle)[0] - target_s
     v_prev = np.zeros(7) if v_prev is None else v_prev
-    joint_limits, boxes = Controller(robot, WORLD.cameras, CONFIG).joint_limits(v_prev)
-    return Frame(error, with_angle, 0.5, target_s, view, v_prev, joint_limits, boxes)
+    boxes = Controller(robot, WORLD.cameras, CONFIG).joint_boxes(v_prev)
+    pixels = tuple(v.px for v in view.views)
+    return Frame(error, with_angle, 0.5, target_s, view, pixels, v_prev, boxes, intersect_boxes(boxes.values()), DT_S)
 
 
 @pytest.mark.parametrize(
@@ -96,9 +98,10 @@ def test_qp_law_moves_the_features_toward_the_target_inside_every_box() -> None:
     predicted = f.error + J @ v * DT_S
     assert np.linalg.norm(predicted) < (1 - 0.5 * CONFIG.alpha) * np.linalg.norm(f.error)
     assert result.qp is not None
-    task = result.qp.tasks[0]
+    inputs = mink_inputs(result.qp, robot, CONFIG)
+    task = inputs.tasks[0]
     assert isinstance(task, StereoImageTask) and np.array_equal(task.error, f.error)
-    assert [getattr(lim, "name", None) for lim in result.qp.limits][-2:] == ["fov", "separation"]
+    assert [getattr(lim, "name", None) for lim in inputs.limits][-2:] == ["fov", "separation"]
 
 
 def test_active_limits_are_read_from_the_boxes_and_rows_built_this_frame() -> None:
@@ -106,9 +109,9 @@ def test_active_limits_are_read_from_the_boxes_and_rows_built_this_frame() -> No
     v = np.array([1.0, 0.5, -2.0])
     boxes = {"velocity": (np.full(3, -2.0), np.full(3, 2.0)), "acceleration": (np.array([0.0, 0.0, -3.0]),
                                                                                np.array([1.0, 1.0, 1.0]))}
-    dq = np.concatenate([v * dt, [0.0]])  # one more DoF, frozen
-    touching = BuiltLimit("fov", mink.Constraint(G=np.array([[1.0, 0, 0, 0]]), h=np.array([0.1])))
-    clear = BuiltLimit("separation", mink.Constraint(G=np.array([[0, 1.0, 0, 0]]), h=np.array([0.2])))
+    dq = v * dt
+    touching = ("fov", np.array([[1.0, 0, 0]]), np.array([0.1]))
+    clear = ("separation", np.array([[0, 1.0, 0]]), np.array([0.2]))
     active = active_limits(v, dq, boxes, (touching, clear), ("j1", "j2", "j3"), dt)
     assert active == ("velocity:j3", "acceleration:j1", "fov")
 

@@ -20,7 +20,6 @@ from __future__ import annotations
 
 import math
 
-import mink
 import numpy as np
 
 from qpservo.camera import PinholeCamera
@@ -33,11 +32,11 @@ from qpservo.control.features import (
     pixel_error_norms,
     stereo_error,
 )
-from qpservo.control.laws.law import ControlLaw, Frame, LawResult, QPInputs
+from qpservo.control.laws.law import ControlLaw, Frame, LawResult, QPRecord
 from qpservo.control.laws.pbvs import PBVSLaw
 from qpservo.control.laws.pinv import PinvLaw
 from qpservo.control.laws.qp import QPLaw
-from qpservo.control.limits import AccelerationLimit, PositionLimit
+from qpservo.control.limits import PositionLimit, acceleration_bounds
 from qpservo.control.shaping import Box, acceleration_command, brake_velocity, clip_to_box, intersect_boxes
 from qpservo.control.status import StatusCode
 from qpservo.errors import DegenerateFeatureError, InvalidCameraError, InvalidInputError
@@ -64,7 +63,8 @@ class Controller:
 
     Attributes:
         law: the control law of `config.mode`.
-        last_qp: what the last frame's QP was built from (None when it built none).
+        last_qp: what the last frame's QP was built from (None when it built none);
+            `laws.mink_reference.mink_inputs` states it with mink.
     """
 
     def __init__(
@@ -78,13 +78,12 @@ class Controller:
         self.config = config or ControllerConfig()
         self.dt_s = self.config.control_period_s
         self.law: ControlLaw = make_law(self.config.mode, robot, cameras, self.config)
-        self.velocity_limit = mink.VelocityLimit(
-            robot.model, dict(zip(robot.spec.controlled_joints, robot.spec.velocity_limits_rad_s, strict=True))
-        )
         self.position_limit = PositionLimit(robot, self.config.position_margin_rad)
+        v_max = robot.spec.velocity_limits_rad_s
+        self._velocity_box: Box = (-v_max, v_max)
         self.view = StereoView(robot, cameras)
         self.target: StereoTarget | None = None
-        self.last_qp: QPInputs | None = None
+        self.last_qp: QPRecord | None = None
         self._target_s: np.ndarray | None = None
         self._v_prev: np.ndarray | None = None
         self._initial_error_norm_px = math.nan
@@ -127,11 +126,11 @@ class Controller:
         q, qdot_measured = observation.joint_state(self.robot.spec.controlled_joints)
         self.robot.set_joint_positions(observation.joint_names, q)
         v_prev = self._v_prev if self._v_prev is not None else qdot_measured
-        joint_limits, boxes = self.joint_limits(v_prev)
-        result, error = self._decide(observation, v_prev, joint_limits, boxes)
+        boxes = self.joint_boxes(v_prev)
+        box = intersect_boxes(boxes.values())
+        result, error = self._decide(observation, v_prev, boxes, box)
         a_max = self.robot.spec.acceleration_limits_rad_s2
         v = result.velocity_rad_s if result.velocity_rad_s is not None else brake_velocity(v_prev, a_max, self.dt_s)
-        box = intersect_boxes(boxes.values())
         if self.law.bounded or result.code is not StatusCode.SERVOING:
             v = clip_to_box(v, box, brake_velocity(v_prev, a_max, self.dt_s))
         names = self.robot.spec.controlled_joints
@@ -153,7 +152,7 @@ class Controller:
         return Command(self.robot.spec.controlled_joints, v, a), status
 
     def _decide(
-        self, observation: Observation, v_prev: np.ndarray, joint_limits: tuple[mink.Limit, ...], boxes: dict[str, Box]
+        self, observation: Observation, v_prev: np.ndarray, boxes: dict[str, Box], box: Box
     ) -> tuple[LawResult, np.ndarray]:
         """The law's result for this frame and the measured error (empty when not measured)."""
         unmeasured = np.zeros(0)
@@ -178,20 +177,19 @@ class Controller:
             return LawResult(StatusCode.QP_FAILED), error
         if math.isnan(self._initial_error_norm_px):
             self._initial_error_norm_px = float(np.linalg.norm(pixel_error_norms(error, target.with_angle)))
-        frame = Frame(error, target.with_angle, target.tolerance_px, target_s, self.view, v_prev, joint_limits, boxes)
+        frame = Frame(error, target.with_angle, target.tolerance_px, target_s, self.view, tuple(measured), v_prev,
+                      boxes, box, self.dt_s)
         return self.law.command(frame), error
 
-    def joint_limits(self, v_prev: np.ndarray) -> tuple[tuple[mink.Limit, ...], dict[str, Box]]:
-        """This frame's joint limits (velocity, acceleration around `v_prev`, braking position)
-        and their velocity boxes by name [rad/s], at the model's configuration."""
-        acceleration = AccelerationLimit(self.robot, v_prev)
-        v_max, configuration = self.robot.spec.velocity_limits_rad_s, self.robot.configuration
-        boxes = {
-            "velocity": (-v_max, v_max),
-            "acceleration": acceleration.velocity_bounds(configuration, self.dt_s),
+    def joint_boxes(self, v_prev: np.ndarray) -> dict[str, Box]:
+        """This frame's joint velocity boxes by name [rad/s]: velocity, acceleration around
+        `v_prev`, braking position at the model's configuration."""
+        configuration = self.robot.configuration
+        return {
+            "velocity": self._velocity_box,
+            "acceleration": acceleration_bounds(v_prev, self.robot.spec.acceleration_limits_rad_s2, self.dt_s),
             "position": self.position_limit.velocity_bounds(configuration, self.dt_s),
         }
-        return (self.velocity_limit, acceleration, self.position_limit), boxes
 
     # ---------------------------------------------------------------- commands
     def brake(self) -> Command:

@@ -28,12 +28,13 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass
 
+import mujoco
 import numpy as np
 
-from qpservo.camera import PinholeCamera
-from qpservo.errors import DegenerateFeatureError, InvalidInputError
+from qpservo.camera import MIN_DEPTH_M, PinholeCamera
+from qpservo.errors import DegenerateFeatureError, InvalidCameraError, InvalidInputError
 from qpservo.geometry import line_angle, skew, wrap_line_angle
-from qpservo.robot import RobotModel
+from qpservo.robot import WORLD_FRAME, RobotModel
 
 MIN_FINGERTIP_SEPARATION_PX = 1.0
 """Below this image distance between the fingertips the angle is undefined."""
@@ -101,25 +102,9 @@ def camera_pose_world(robot: RobotModel, camera: PinholeCamera) -> tuple[np.ndar
 
 def project_fingertips(robot: RobotModel, camera: PinholeCamera) -> tuple[np.ndarray, np.ndarray]:
     """Model pixels (2, 2) of the fingertip sites and their Jacobians d(u, v)/dq (2, 2, nv)."""
-    px, J, _ = _fingertips_in_camera(robot, camera)
-    return px, J
-
-
-def _fingertips_in_camera(robot: RobotModel, camera: PinholeCamera) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Pixels (2, 2), pixel Jacobians (2, 2, nv) and optical-frame points (2, 3) of the fingertips."""
-    p_wc, R_wc = camera_pose_world(robot, camera)
-    J_cam_lin, J_cam_ang = robot.point_jacobian(camera.parent_frame, p_wc)
-    px = np.empty((2, 2))
-    J = np.empty((2, 2, robot.nv))
-    P_cam = np.empty((2, 3))
-    for k, site in enumerate(robot.spec.fingertip_sites):
-        P_w = robot.site_position(site)
-        J_P, _ = robot.point_jacobian(site, P_w)
-        P_cam[k] = R_wc.T @ (P_w - p_wc)
-        dPc_dq = R_wc.T @ (J_P - J_cam_lin + skew(P_w - p_wc) @ J_cam_ang)
-        px[k] = camera.project(P_cam[k])
-        J[k] = camera.projection_jacobian(P_cam[k]) @ dPc_dq
-    return px, J, P_cam
+    view = StereoView(robot, (camera,))
+    view.update()
+    return view.views[0].px, view.views[0].J
 
 
 @dataclass(frozen=True)
@@ -132,18 +117,83 @@ class CameraView:
     P_cam: np.ndarray
 
 
+class _Mount:
+    """Where a camera's optical frame sits: the parent's (kind, id) and `T_parent_cam` split,
+    looked up once (None: the world)."""
+
+    def __init__(self, robot: RobotModel, camera: PinholeCamera) -> None:
+        self.frame = None if camera.parent_frame == WORLD_FRAME else robot.frame_id(camera.parent_frame)
+        self.body = -1
+        if self.frame is not None:
+            kind, idx = self.frame
+            self.body = int(robot.model.site_bodyid[idx]) if kind == "site" else idx
+        self.R_parent_cam = camera.T_parent_cam[:3, :3].copy()
+        self.p_parent_cam = camera.T_parent_cam[:3, 3].copy()
+        self.focal = np.array([camera.fx, camera.fy])
+        self.centre = np.array([camera.cx, camera.cy])
+
+
 class StereoView:
     """The model's fingertips in every camera at the robot's configuration, computed once
-    per control period (`update`) and shared by the image task and the image limits."""
+    per control period (`update`) and shared by the image task and the image limits.
+
+    Site and body ids are looked up once; the fingertip Jacobians (shared by the cameras)
+    and each moving camera's mount Jacobian are written by `mujoco.mj_jac` into arrays
+    kept from frame to frame. Each update makes new `views` (earlier ones stay valid)."""
 
     def __init__(self, robot: RobotModel, cameras: Sequence[PinholeCamera]) -> None:
         self.robot = robot
         self.cameras = tuple(cameras)
         self.views: tuple[CameraView, ...] = ()
+        m = robot.model
+        self._sites = np.array([robot.frame_id(site)[1] for site in robot.spec.fingertip_sites])
+        self._site_bodies = [int(m.site_bodyid[s]) for s in self._sites]
+        self._mounts = [_Mount(robot, camera) for camera in self.cameras]
+        self._J_tips = np.zeros((2, 3, m.nv))
+        self._J_mount = np.zeros((2, 3, m.nv))  # linear, angular of the mount point
 
     def update(self) -> None:
-        """Recompute after the robot's configuration changed."""
-        self.views = tuple(CameraView(cam, *_fingertips_in_camera(self.robot, cam)) for cam in self.cameras)
+        """Recompute after the robot's configuration changed.
+
+        Raises:
+            InvalidCameraError: the model puts a fingertip at or behind a camera's image plane.
+        """
+        m, d = self.robot.model, self.robot.data
+        P_w = d.site_xpos[self._sites]
+        for k in range(2):
+            mujoco.mj_jac(m, d, self._J_tips[k], None, P_w[k], self._site_bodies[k])
+        self.views = tuple(self._camera_view(cam, mount, P_w) for cam, mount in
+                           zip(self.cameras, self._mounts, strict=True))
+
+    def _camera_view(self, camera: PinholeCamera, mount: _Mount, P_w: np.ndarray) -> CameraView:
+        """Pixels, pixel Jacobians and optical points of the fingertips (module docstring)."""
+        d = self.robot.data
+        if mount.frame is None:
+            p_wc, R_wc = mount.p_parent_cam, mount.R_parent_cam
+            dP_w = self._J_tips  # the camera does not move
+        else:
+            kind, idx = mount.frame
+            p_wf, R_wf = (d.site_xpos[idx], d.site_xmat[idx]) if kind == "site" else (d.xpos[idx], d.xmat[idx])
+            R_wf = R_wf.reshape(3, 3)
+            p_wc, R_wc = p_wf + R_wf @ mount.p_parent_cam, R_wf @ mount.R_parent_cam
+            J_lin, J_ang = self._J_mount
+            mujoco.mj_jac(self.robot.model, d, J_lin, J_ang, p_wc, mount.body)
+            dP_w = np.stack([J_tip - J_lin + skew(P - p_wc) @ J_ang for J_tip, P in
+                             zip(self._J_tips, P_w, strict=True)])
+        P_cam = (P_w - p_wc) @ R_wc
+        Z = P_cam[:, 2:]
+        if not np.all(Z > MIN_DEPTH_M):
+            raise InvalidCameraError(
+                f"points must be in front of the camera (Z > {MIN_DEPTH_M} m), got Z = {Z.ravel().tolist()}"
+            )
+        xy = P_cam[:, :2] / Z
+        px = mount.focal * xy + mount.centre
+        # d(u, v)/dP_cam = [[fx/Z, 0, -fx X/Z^2], [0, fy/Z, -fy Y/Z^2]], per fingertip
+        J_proj = np.zeros((2, 2, 3))
+        J_proj[:, 0, 0], J_proj[:, 1, 1] = mount.focal[0] / Z[:, 0], mount.focal[1] / Z[:, 0]
+        J_proj[:, :, 2] = -(mount.focal * xy) / Z
+        J = J_proj @ (R_wc.T @ dP_w)
+        return CameraView(camera, px, J, P_cam)
 
     def features(self, with_angle: bool) -> tuple[np.ndarray, np.ndarray]:
         """Model features `s` (k,) and their Jacobian `ds/dq` (k, nv)."""

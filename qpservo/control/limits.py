@@ -11,18 +11,22 @@ QP rows on `dq = v dt` are `box_constraint` (the same rows as mink's velocity li
   `v <= a_max (sqrt(dt^2 + 2 d / a_max) - dt)`. Unlike mink's `ConfigurationLimit`
   (`dq <= gain (q_max - q)`) this stays feasible together with the acceleration
   limit: if the previous command met it, braking by `a_max dt` meets it again.
-* `FieldOfViewLimit`: every fingertip stays `margin_px` inside every image, linearised:
+* `field_of_view_rows`: every fingertip stays `margin_px` inside every image, linearised:
   `px + J_px dq` inside the box, approached at `gain` per period, never pushed further
   out when already outside.
-* `FingertipSeparationLimit`: the image distance between the two fingertips stays at
+* `separation_rows`: the image distance between the two fingertips stays at
   least `ratio` of what it would be with the fingers parallel to the image plane
   (`f L / Z`), i.e. the finger line stays within `acos(ratio)` of every image plane,
   so neither marker hides behind the other and the angle feature stays defined (the
   paper assumes this; here it is enforced). Linearised like the field of view.
 
-The image limits are built each frame with that frame's model view (`StereoView.views`,
-the fingertips' model pixels and Jacobians at the measured joint positions). Every limit
-returns its constraint as data; none keeps state between frames.
+The image rows are built each frame about the MEASURED fingertip pixels (a model pixel can
+be tens of pixels off with calibration error, and one outside the image would block a
+direction for good) with the model's Jacobians (`StereoView.views`, at the measured joint
+positions), on the columns asked for: the controlled DoFs in the compiled QP, every DoF in
+`FieldOfViewLimit` and `FingertipSeparationLimit`, their mink form (the reference model the
+compiled QP is checked against). Every limit returns its constraint as data; none keeps
+state between frames.
 """
 
 from __future__ import annotations
@@ -35,6 +39,10 @@ import numpy as np
 
 from qpservo.control.features import CameraView
 from qpservo.robot import RobotModel
+
+Columns = slice | np.ndarray
+"""Which DoFs' columns a limit's rows have: the controlled DoFs, or every DoF."""
+ALL_COLUMNS = slice(None)
 
 
 def joint_box_rows(robot: RobotModel) -> np.ndarray:
@@ -58,13 +66,20 @@ class JointVelocityBoxLimit(mink.Limit, abc.ABC):
 
     def __init__(self, robot: RobotModel) -> None:
         self.robot = robot
+        self.rows = joint_box_rows(robot)
 
     @abc.abstractmethod
     def velocity_bounds(self, configuration: mink.Configuration, dt: float) -> tuple[np.ndarray, np.ndarray]:
         """(lo, hi) velocity bounds of the controlled joints at `configuration` [rad/s]."""
 
     def compute_qp_inequalities(self, configuration: mink.Configuration, dt: float) -> mink.Constraint:
-        return box_constraint(joint_box_rows(self.robot), self.velocity_bounds(configuration, dt), dt)
+        return box_constraint(self.rows, self.velocity_bounds(configuration, dt), dt)
+
+
+def acceleration_bounds(v_prev: np.ndarray, a_max: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
+    """`v_prev -+ a_max dt`: the velocities one period at the acceleration limit reaches [rad/s]."""
+    step = a_max * dt
+    return v_prev - step, v_prev + step
 
 
 class AccelerationLimit(JointVelocityBoxLimit):
@@ -78,8 +93,7 @@ class AccelerationLimit(JointVelocityBoxLimit):
         self.previous_velocity = np.asarray(previous_velocity, dtype=float)
 
     def velocity_bounds(self, configuration: mink.Configuration, dt: float) -> tuple[np.ndarray, np.ndarray]:
-        step = self.a_max * dt
-        return self.previous_velocity - step, self.previous_velocity + step
+        return acceleration_bounds(self.previous_velocity, self.a_max, dt)
 
 
 class PositionLimit(JointVelocityBoxLimit):
@@ -100,50 +114,68 @@ class PositionLimit(JointVelocityBoxLimit):
         return -a * (np.sqrt(dt**2 + 2 * d_lo / a) - dt), a * (np.sqrt(dt**2 + 2 * d_hi / a) - dt)
 
 
+def field_of_view_rows(
+    views: Sequence[CameraView], pixels: Sequence[np.ndarray], margin_px: float, gain: float, columns: Columns
+) -> tuple[np.ndarray, np.ndarray]:
+    """`G dq <= h` keeping each fingertip `margin_px` inside every image, linearised about
+    `pixels` (per camera (2, 2): the measured fingertips, or the model's) with the model's
+    Jacobian on `columns`: `+-J_px dq <= max(gain (bound - px), 0)`, 8 rows per camera."""
+    G_rows, h_rows = [], []
+    for v, px in zip(views, pixels, strict=True):
+        J = v.J[:, :, columns].reshape(4, -1)
+        hi = np.array([v.camera.width, v.camera.height]) - 0.5 - margin_px
+        G_rows += [J, -J]
+        h_rows += [gain * (hi - px).ravel(), gain * (px - (margin_px - 0.5)).ravel()]
+    return np.vstack(G_rows), np.maximum(np.concatenate(h_rows), 0.0)
+
+
+def separation_rows(
+    views: Sequence[CameraView], pixels: Sequence[np.ndarray], ratio: float, gain: float, columns: Columns
+) -> tuple[np.ndarray, np.ndarray]:
+    """`G dq <= h` keeping the fingertips `ratio f L / Z` apart in every image (one row per
+    camera), linearised about `pixels` (as `field_of_view_rows`), `L` and `Z` the model's:
+    `d separation = (delta / |delta|)^T (J_a - J_b) dq >= -gain (separation - required)`."""
+    G_rows, h = [], np.empty(len(views))
+    for i, (v, px) in enumerate(zip(views, pixels, strict=True)):
+        J = v.J[:, :, columns]
+        length_m = float(np.linalg.norm(v.P_cam[0] - v.P_cam[1]))
+        focal_px = 0.5 * (v.camera.fx + v.camera.fy)
+        required = ratio * focal_px * length_m / (0.5 * float(v.P_cam[0, 2] + v.P_cam[1, 2]))
+        delta = px[0] - px[1]
+        separation = float(np.hypot(delta[0], delta[1]))
+        G_rows.append(-(delta / max(separation, 1e-9)) @ (J[0] - J[1]))
+        h[i] = max(gain * (separation - required), 0.0)
+    return np.array(G_rows), h
+
+
 class FieldOfViewLimit(mink.Limit):
-    """Keep both fingertip features `margin_px` inside every image (linearised)."""
+    """`field_of_view_rows` on every DoF, as a mink limit (the QP's reference model)."""
 
     name = "fov"
 
-    def __init__(self, views: Sequence[CameraView], margin_px: float, gain: float) -> None:
+    def __init__(self, views: Sequence[CameraView], pixels: Sequence[np.ndarray], margin_px: float,
+                 gain: float) -> None:
         self.views = tuple(views)
+        self.pixels = tuple(pixels)
         self.margin_px = margin_px
         self.gain = gain
 
     def compute_qp_inequalities(self, configuration: mink.Configuration, dt: float) -> mink.Constraint:
-        G_rows, h_rows = [], []
-        for v in self.views:
-            lo = -0.5 + self.margin_px
-            hi = np.array([v.camera.width, v.camera.height]) - 0.5 - self.margin_px
-            for k in range(2):
-                for axis in range(2):
-                    G_rows += [v.J[k, axis], -v.J[k, axis]]
-                    h_rows += [
-                        max(self.gain * (hi[axis] - v.px[k, axis]), 0.0),
-                        max(self.gain * (v.px[k, axis] - lo), 0.0),
-                    ]
-        return mink.Constraint(G=np.array(G_rows), h=np.array(h_rows))
+        G, h = field_of_view_rows(self.views, self.pixels, self.margin_px, self.gain, ALL_COLUMNS)
+        return mink.Constraint(G=G, h=h)
 
 
 class FingertipSeparationLimit(mink.Limit):
-    """Keep the fingertips apart in every image: `|a - b| >= ratio f L / Z` (linearised)."""
+    """`separation_rows` on every DoF, as a mink limit (the QP's reference model)."""
 
     name = "separation"
 
-    def __init__(self, views: Sequence[CameraView], ratio: float, gain: float) -> None:
+    def __init__(self, views: Sequence[CameraView], pixels: Sequence[np.ndarray], ratio: float, gain: float) -> None:
         self.views = tuple(views)
+        self.pixels = tuple(pixels)
         self.ratio = ratio
         self.gain = gain
 
     def compute_qp_inequalities(self, configuration: mink.Configuration, dt: float) -> mink.Constraint:
-        G_rows, h_rows = [], []
-        for v in self.views:
-            length_m = float(np.linalg.norm(v.P_cam[0] - v.P_cam[1]))
-            focal_px = 0.5 * (v.camera.fx + v.camera.fy)
-            required = self.ratio * focal_px * length_m / float(np.mean(v.P_cam[:, 2]))
-            delta = v.px[0] - v.px[1]
-            separation = float(np.linalg.norm(delta))
-            # d separation = (delta / |delta|)^T (J_a - J_b) dq  >=  -gain (separation - required)
-            G_rows.append(-(delta / max(separation, 1e-9)) @ (v.J[0] - v.J[1]))
-            h_rows.append(max(self.gain * (separation - required), 0.0))
-        return mink.Constraint(G=np.array(G_rows), h=np.array(h_rows))
+        G, h = separation_rows(self.views, self.pixels, self.ratio, self.gain, ALL_COLUMNS)
+        return mink.Constraint(G=G, h=h)

@@ -1,97 +1,203 @@
-"""QP backends for the controller: qpsolvers by name, or a persistent, warm-started OSQP.
+"""QP backends for `BoxQP`: persistent workspaces set up once per shape, or qpsolvers by name.
 
-`qpsolvers.solve_problem(problem, "osqp")` builds a new OSQP workspace, converts the
-dense matrices to sparse and factorises on every call (about a millisecond here).
-The controller's problem keeps its shape from frame to frame, so `WarmOSQP` sets one
-workspace up per shape with a FULL sparsity pattern (every entry stored, zeros
-included) and afterwards only updates the values (`Px`, `Ax`, `q`, `l`, `u`) and warm
-starts from the last solution: the same OSQP algorithm, set up once.
+The controller's QP keeps its shape `(n, m)` (n controlled joints, m image rows) for
+many frames and changes its values every frame, so the default backends keep one
+workspace per shape and update it in place:
 
-Both take the `qpsolvers.Problem` that `mink.build_ik` returns:
-`min 1/2 x^T P x + q^T x  s.t.  G x <= h,  A x = b`.
+* `osqp` (`WarmOSQP`, the default): one OSQP workspace per shape, constraint matrix
+  `[I; G]` (the bounds are its identity rows), `P` and `G` stored dense in CSC; each
+  frame updates `Px` (all of it: the Hessian changes with the Jacobian), only the `G`
+  entries of `Ax` (the identity is constant), `q`, `l`, `u`, and warm starts from the
+  last solution. Iterations and time are bounded (`OSQP_MAX_ITER`, `OSQP_TIME_LIMIT_S`);
+  no polishing (measured: on the recorded Panda run it costs ~10 us a frame and changes
+  the step by less than the tolerance).
+* `daqp` (`DenseDAQP`): DAQP's dense active-set solver, one `daqp.Model` per shape,
+  warm started from the last working set (its `update` keeps it).
+* `proxsuite` (`DenseProxQP`): proxsuite's dense ProxQP with native box constraints,
+  one `proxqp.dense.QP` per shape, warm started with the previous result.
+* any other name qpsolvers knows (`proxqp`, `qpsolvers-osqp`, `qpsolvers-daqp`, ...):
+  `qpsolvers.solve_problem(qp.problem(), name)`, a new workspace every call.
+
+A backend returns the minimiser, or None when it fails or finds none (never raises).
 """
 
 from __future__ import annotations
 
 import warnings
 from collections.abc import Callable
+from typing import Any, Protocol
 
+import daqp
 import numpy as np
 import osqp
 import qpsolvers
+from proxsuite import proxqp
 from scipy import sparse
 
+from qpservo.control.box_qp import BoxQP
 from qpservo.errors import SolverError
 
 WARM_OSQP = "osqp"
-"""Solver name of the persistent workspace (the default)."""
+"""The persistent OSQP workspace (the default)."""
+DENSE_DAQP = "daqp"
+DENSE_PROXQP = "proxsuite"
 QPSOLVERS_PREFIX = "qpsolvers-"
-"""`qpsolvers-osqp`: OSQP through qpsolvers' per-call path (for comparison)."""
+"""`qpsolvers-osqp`: a backend through qpsolvers' per-call path (for comparison)."""
+OSQP_MAX_ITER = 4000
+OSQP_TIME_LIMIT_S = 5e-3
+"""Bounds on one OSQP solve (the QP has ~7 variables: it takes tens of iterations)."""
+
+
+class Backend(Protocol):
+    def solve(self, qp: BoxQP) -> np.ndarray | None: ...
 
 
 def available_solvers() -> list[str]:
-    """Every solver name the controller accepts: `osqp` (warm), `qpsolvers-osqp`, and
-    every other installed qpsolvers backend by its own name."""
-    return sorted(set(qpsolvers.available_solvers) | {WARM_OSQP, QPSOLVERS_PREFIX + "osqp"})
+    """Every solver name the controller accepts: the persistent backends, every installed
+    qpsolvers backend by its own name, and each of those as `qpsolvers-<name>`."""
+    through_qpsolvers = set(qpsolvers.available_solvers)
+    return sorted({WARM_OSQP, DENSE_DAQP, DENSE_PROXQP} | through_qpsolvers
+                  | {QPSOLVERS_PREFIX + name for name in through_qpsolvers})
 
 
-def _full_pattern(rows: int, cols: int, upper: bool) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(row index, column index, indptr) of a CSC matrix storing every (upper) entry."""
-    indices, indptr = [], [0]
-    for j in range(cols):
-        column_rows = np.arange(min(j + 1, rows) if upper else rows)
-        indices.append(column_rows)
-        indptr.append(indptr[-1] + len(column_rows))
-    row_idx = np.concatenate(indices) if indices else np.zeros(0, int)
-    col_idx = np.repeat(np.arange(cols), np.diff(indptr))
-    return row_idx, col_idx, np.asarray(indptr)
+class _PerShape:
+    """Workspaces by QP shape `(n, m)`, each set up on the first QP of its shape."""
+
+    def __init__(self) -> None:
+        self._workspaces: dict[tuple[int, int], Any] = {}
+
+    def solve(self, qp: BoxQP) -> np.ndarray | None:
+        shape = qp.G.shape
+        workspace = self._workspaces.get(shape)
+        if workspace is None:
+            workspace = self._workspaces[shape] = self._setup(qp)
+        else:
+            self._update(workspace, qp)
+        return self._solve(workspace)
+
+    def _setup(self, qp: BoxQP) -> Any:
+        raise NotImplementedError
+
+    def _update(self, workspace: Any, qp: BoxQP) -> None:
+        raise NotImplementedError
+
+    def _solve(self, workspace: Any) -> np.ndarray | None:
+        raise NotImplementedError
 
 
-class WarmOSQP:
-    """Persistent OSQP workspaces, one per problem shape, updated in place."""
+class _OSQPWorkspace:
+    """One OSQP workspace and where `P` and `G` sit in its CSC value arrays."""
+
+    def __init__(self, qp: BoxQP, eps: float) -> None:
+        (m, n) = qp.G.shape
+        self.p_rows, self.p_cols = np.triu_indices(n)
+        order = np.lexsort((self.p_rows, self.p_cols))  # CSC: column by column
+        self.p_rows, self.p_cols = self.p_rows[order], self.p_cols[order]
+        P = sparse.csc_matrix((qp.H[self.p_rows, self.p_cols], (self.p_rows, self.p_cols)), shape=(n, n))
+        # A = [I; G]: column j holds row j (the bound) and then rows n..n+m-1 (G[:, j])
+        rows = np.concatenate([np.r_[j, n + np.arange(m)] for j in range(n)])
+        indptr = np.arange(n + 1) * (m + 1)
+        values = np.concatenate([np.r_[1.0, qp.G[:, j]] for j in range(n)])
+        A = sparse.csc_matrix((values, rows, indptr), shape=(n + m, n))
+        self.g_idx = np.flatnonzero(rows >= n)
+        self.l = np.concatenate([qp.lb, np.full(m, -osqp.constant("OSQP_INFTY"))])
+        self.u = np.concatenate([qp.ub, qp.h])
+        self.n = n
+        self.solver = osqp.OSQP()
+        self.solver.setup(P, qp.g, A, self.l, self.u, eps_abs=eps, eps_rel=eps, polishing=False,
+                          warm_starting=True, max_iter=OSQP_MAX_ITER, time_limit=OSQP_TIME_LIMIT_S,
+                          verbose=False)
+        # the extension object itself: the wrapper's update/solve add ~15 us of Python a frame
+        self.ext = self.solver._solver
+
+    def update(self, qp: BoxQP) -> None:
+        n = self.n
+        self.l[:n] = qp.lb
+        self.u[:n] = qp.ub
+        self.u[n:] = qp.h
+        self.ext.update_data_vec(q=qp.g, l=self.l, u=self.u)
+        Px = qp.H[self.p_rows, self.p_cols]
+        if len(self.g_idx):
+            self.ext.update_data_mat(P_x=Px, P_i=None, A_x=qp.G.T.ravel(), A_i=self.g_idx)
+        else:
+            self.ext.update_data_mat(P_x=Px, P_i=None, A_x=None, A_i=None)
+
+    def solve(self) -> np.ndarray | None:
+        self.ext.solve()
+        if self.ext.info.status_val != osqp.SolverStatus.OSQP_SOLVED:
+            return None
+        return np.array(self.ext.solution.x)
+
+
+class WarmOSQP(_PerShape):
+    """Persistent OSQP workspaces, one per QP shape, updated in place and warm started."""
 
     def __init__(self, eps: float) -> None:
+        super().__init__()
         self.eps = eps
-        self._workspaces: dict[tuple[int, int], tuple[osqp.OSQP, tuple[np.ndarray, ...]]] = {}
 
-    def solve(self, problem: qpsolvers.Problem) -> np.ndarray | None:
-        P, q = np.asarray(problem.P, float), np.asarray(problem.q, float)
-        blocks: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []
-        if problem.G is not None and problem.h is not None:
-            h = np.asarray(problem.h, float)
-            blocks.append((np.asarray(problem.G, float), np.full(len(h), -np.inf), h))
-        if problem.A is not None and problem.b is not None:
-            b = np.asarray(problem.b, float)
-            blocks.append((np.asarray(problem.A, float), b, b))
-        n = P.shape[0]
-        C = np.vstack([blk[0] for blk in blocks]) if blocks else np.zeros((0, n))
-        lower = np.concatenate([blk[1] for blk in blocks]) if blocks else np.zeros(0)
-        upper = np.concatenate([blk[2] for blk in blocks]) if blocks else np.zeros(0)
-        shape = (n, C.shape[0])
-        if shape not in self._workspaces:
-            self._workspaces[shape] = self._setup(P, q, C, lower, upper)
-        else:
-            solver, (p_rows, p_cols, _, c_rows, c_cols, _) = self._workspaces[shape]
-            solver.update(q=q, l=lower, u=upper, Px=P[p_rows, p_cols], Ax=C[c_rows, c_cols])
-        solver = self._workspaces[shape][0]
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            result = solver.solve()
-        if result.info.status_val != osqp.SolverStatus.OSQP_SOLVED or result.x is None:
+    def _setup(self, qp: BoxQP) -> _OSQPWorkspace:
+        return _OSQPWorkspace(qp, self.eps)
+
+    def _update(self, workspace: _OSQPWorkspace, qp: BoxQP) -> None:
+        workspace.update(qp)
+
+    def _solve(self, workspace: _OSQPWorkspace) -> np.ndarray | None:
+        return workspace.solve()
+
+
+class DenseDAQP(_PerShape):
+    """DAQP dense, one model per QP shape; `update` keeps the last working set (warm start).
+    DAQP takes the bounds as the first n entries of its bound vectors."""
+
+    def __init__(self, eps: float) -> None:
+        super().__init__()
+        self.eps = eps
+
+    @staticmethod
+    def _bounds(qp: BoxQP) -> tuple[np.ndarray, np.ndarray]:
+        return np.concatenate([qp.ub, qp.h]), np.concatenate([qp.lb, np.full(len(qp.h), -1e30)])
+
+    def _setup(self, qp: BoxQP) -> daqp.Model:
+        model = daqp.Model()
+        upper, lower = self._bounds(qp)
+        model.setup(qp.H, qp.g, qp.G, upper, lower)
+        return model
+
+    def _update(self, model: daqp.Model, qp: BoxQP) -> None:
+        upper, lower = self._bounds(qp)
+        model.update(H=qp.H, f=qp.g, A=qp.G if len(qp.h) else None, bupper=upper, blower=lower)  # no empty A
+
+    def _solve(self, model: daqp.Model) -> np.ndarray | None:
+        x, _, exitflag, _ = model.solve()
+        return np.asarray(x) if exitflag > 0 else None
+
+
+class DenseProxQP(_PerShape):
+    """proxsuite's dense ProxQP with box constraints, one per QP shape, warm started."""
+
+    def __init__(self, eps: float) -> None:
+        super().__init__()
+        self.eps = eps
+
+    def _setup(self, qp: BoxQP) -> proxqp.dense.QP:
+        m, n = qp.G.shape
+        solver = proxqp.dense.QP(n, 0, m, box_constraints=True)
+        solver.settings.eps_abs = self.eps
+        solver.settings.eps_rel = 0.0
+        solver.settings.verbose = False
+        solver.settings.initial_guess = proxqp.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT
+        solver.init(qp.H, qp.g, None, None, qp.G, np.full(m, -1e20), qp.h, qp.lb, qp.ub)
+        return solver
+
+    def _update(self, solver: proxqp.dense.QP, qp: BoxQP) -> None:
+        solver.update(qp.H, qp.g, None, None, qp.G, np.full(len(qp.h), -1e20), qp.h, qp.lb, qp.ub)
+
+    def _solve(self, solver: proxqp.dense.QP) -> np.ndarray | None:
+        solver.solve()
+        if solver.results.info.status != proxqp.QPSolverOutput.PROXQP_SOLVED:
             return None
-        return np.asarray(result.x)
-
-    def _setup(self, P: np.ndarray, q: np.ndarray, C: np.ndarray, lower: np.ndarray,
-               upper: np.ndarray) -> tuple[osqp.OSQP, tuple[np.ndarray, ...]]:
-        n, m = P.shape[0], C.shape[0]
-        p_rows, p_cols, p_ptr = _full_pattern(n, n, upper=True)
-        c_rows, c_cols, c_ptr = _full_pattern(m, n, upper=False)
-        P_csc = sparse.csc_matrix((P[p_rows, p_cols], p_rows, p_ptr), shape=(n, n))
-        C_csc = sparse.csc_matrix((C[c_rows, c_cols], c_rows, c_ptr), shape=(m, n))
-        solver = osqp.OSQP()
-        solver.setup(P_csc, q, C_csc, lower, upper, eps_abs=self.eps, eps_rel=self.eps, polishing=True,
-                     warm_starting=True, max_iter=20000, verbose=False)
-        return solver, (p_rows, p_cols, p_ptr, c_rows, c_cols, c_ptr)
+        return np.array(solver.results.x)
 
 
 # Tolerance options per qpsolvers backend.
@@ -101,30 +207,44 @@ _OPTIONS: dict[str, Callable[[float], dict[str, object]]] = {
 }
 
 
+class ThroughQPSolvers:
+    """`qpsolvers.solve_problem` by backend name (a new workspace every call)."""
+
+    def __init__(self, name: str, eps: float) -> None:
+        self.name = name
+        self.options = _OPTIONS.get(name, lambda eps: {})(eps)
+
+    def solve(self, qp: BoxQP) -> np.ndarray | None:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # dense->sparse conversions, inexact exits
+            solution = qpsolvers.solve_problem(qp.problem(), solver=self.name, **self.options)
+        return solution.x if solution.found else None
+
+
+_PERSISTENT: dict[str, Callable[[float], Backend]] = {
+    WARM_OSQP: WarmOSQP, DENSE_DAQP: DenseDAQP, DENSE_PROXQP: DenseProxQP,
+}
+
+
 class QPSolver:
-    """Solve `qpsolvers.Problem`s with the backend named `name` (see `available_solvers`)."""
+    """Solve `BoxQP`s with the backend named `name` (see `available_solvers`)."""
 
     def __init__(self, name: str, eps: float) -> None:
         if name not in available_solvers():
             raise SolverError(f"unknown or uninstalled QP solver {name!r}: expected one of {available_solvers()}")
         self.name = name
         self.eps = eps
-        self._warm = WarmOSQP(eps) if name == WARM_OSQP else None
-        self._backend = name.removeprefix(QPSOLVERS_PREFIX)
+        persistent = _PERSISTENT.get(name)
+        self._backend: Backend = (
+            persistent(eps) if persistent is not None else ThroughQPSolvers(name.removeprefix(QPSOLVERS_PREFIX), eps)
+        )
 
-    def solve(self, problem: qpsolvers.Problem) -> np.ndarray | None:
+    def solve(self, qp: BoxQP) -> np.ndarray | None:
         """The minimiser, or None when the backend fails or finds none (never raises)."""
         try:
-            if self._warm is not None:
-                x = self._warm.solve(problem)
-            else:
-                with warnings.catch_warnings():
-                    warnings.simplefilter("ignore")  # dense->sparse conversions, inexact exits
-                    options = _OPTIONS.get(self._backend, lambda eps: {})(self.eps)
-                    solution = qpsolvers.solve_problem(problem, solver=self._backend, **options)
-                x = solution.x if solution.found else None
+            x = self._backend.solve(qp)
         except Exception:  # a backend error is a failed solve, never a crash
             return None
         if x is None or not np.all(np.isfinite(x)):
             return None
-        return np.asarray(x)
+        return x

@@ -16,7 +16,7 @@ from typing import Protocol
 import mink
 import numpy as np
 
-from qpservo.control.features import StereoView
+from qpservo.control.features import CameraView, StereoView
 from qpservo.control.shaping import Box
 from qpservo.control.status import StatusCode
 
@@ -31,9 +31,11 @@ class Frame:
         tolerance_px: each camera's point error counted as reached.
         target_s: the target features (undistorted px, rad), left over right.
         view: the model's fingertips in every camera, updated for this frame.
+        fingertips_px: the measured fingertips (undistorted px), per camera (2, 2).
         v_prev: the previous command (or the measured velocity) [rad/s].
-        joint_limits: velocity, acceleration (around `v_prev`) and braking-position limits.
-        boxes: their velocity boxes by name [rad/s], what commands are clipped to.
+        boxes: the velocity, acceleration (around `v_prev`) and braking-position boxes by
+            name [rad/s], and `box` their intersection: what commands are clipped to.
+        dt_s: the control period [s].
     """
 
     error: np.ndarray
@@ -41,18 +43,34 @@ class Frame:
     tolerance_px: float
     target_s: np.ndarray
     view: StereoView
+    fingertips_px: tuple[np.ndarray, ...]
     v_prev: np.ndarray
-    joint_limits: tuple[mink.Limit, ...]
     boxes: Mapping[str, Box]
+    box: Box
+    dt_s: float
 
 
 @dataclass(frozen=True)
-class QPInputs:
-    """The tasks, limits and equality constraints one frame's QP was built from."""
+class QPRecord:
+    """What one frame's QP was built from, enough to state it again with mink
+    (`qpservo.control.laws.mink_reference`).
 
-    tasks: tuple[mink.Task, ...]
-    limits: tuple[mink.Limit, ...]
-    constraints: tuple[mink.Task, ...]
+    Attributes:
+        task: the law's task (built at `q`).
+        q: the model's configuration (nq,); `posture_q`: the posture task's target (nq,).
+        v_prev, dt_s: the acceleration limit's previous command [rad/s] and the period [s].
+        views, fingertips_px: the model view and the measured fingertips the image rows
+            were linearised with; `image_rows`: False when the image limits were relaxed.
+    """
+
+    task: mink.Task
+    q: np.ndarray
+    posture_q: np.ndarray
+    v_prev: np.ndarray
+    dt_s: float
+    views: tuple[CameraView, ...]
+    fingertips_px: tuple[np.ndarray, ...]
+    image_rows: bool
 
 
 @dataclass(frozen=True)
@@ -71,7 +89,7 @@ class LawResult:
     velocity_rad_s: np.ndarray | None = None
     solve_us: float = 0.0
     active_limits: tuple[str, ...] = ()
-    qp: QPInputs | None = None
+    qp: QPRecord | None = None
 
 
 class ControlLaw(Protocol):

@@ -1,30 +1,43 @@
-"""`LimitedIK`: the QP the QP-based laws (QP, PBVS) solve each frame.
+"""`LimitedIK`: the QP the QP-based laws (QP, PBVS) solve each frame, compiled.
+
+The QP is mink's (`mink_reference` states it with mink and the tests hold the two equal):
 
     min_dq  || W (J dq + gain e) ||^2 + posture + damping         (the law's task first)
-    s.t.    velocity, acceleration and braking-position limits,   (the frame's joint boxes)
-            field-of-view and fingertip-separation limits,        (the frame's model view)
-            dq = 0 on joints the controller does not command,
+    s.t.    velocity, acceleration and braking-position limits,   (the frame's joint box)
+            field-of-view and fingertip-separation limits,        (the frame's image rows)
 
-built with `mink.build_ik` and solved by the configured backend (`qp_backends`). When it
-is infeasible it is solved once more without the image limits (FOV_RELAXED); when that
-fails too the frame is QP_FAILED and the controller brakes. The posture task keeps the
-null space where the target started. Every row is built once per frame from data kept
-(the joint boxes the controller also clips to, the image limits' constraints): the
-active limits are read from them.
+with `dq = v dt`. Compiled, its variables are the controlled joints' steps only (the
+other DoFs are not variables rather than equality rows), its bounds the ONE box the
+controller clips to, `lo dt <= dq <= hi dt`, and in `BoxQP` form
+
+    H = (W J)^T (W J) + (mu + c_p^2 + c_d^2 + eps) I,   mu = lm_damping |W gain e|^2
+    g = (W J)^T (W gain e) + gain_p c_p^2 (q - q_posture)
+
+(`c_p`, `gain_p` the posture task's cost and gain, `c_d` the damping task's cost, `eps`
+mink's global damping; the constant part of the diagonal is computed once). The image
+rows are kept only where they can become active within the box: a row `G_i dq <= h_i`
+whose largest value over the box, `sum_j max(G_ij lo_j, G_ij hi_j) dt`, stays below
+`h_i - ACTIVE_TOL dt` can neither bind nor be reported, and dropping it changes nothing.
+
+When the QP is infeasible it is solved once more without the image rows (FOV_RELAXED);
+when that fails too, or the joint box is empty (a joint that can no longer stop in range:
+the controller brakes it and reports `limit_conflict`), the frame is QP_FAILED and the
+controller brakes. The posture task keeps the null space where the target started.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
 
 import mink
 import numpy as np
 
 from qpservo.config import ControllerConfig
-from qpservo.control.laws.law import Frame, LawResult, QPInputs
-from qpservo.control.limits import FieldOfViewLimit, FingertipSeparationLimit, box_constraint, joint_box_rows
+from qpservo.control.box_qp import BoxQP
+from qpservo.control.laws.law import Frame, LawResult, QPRecord
+from qpservo.control.limits import field_of_view_rows, separation_rows
 from qpservo.control.qp_backends import QPSolver
 from qpservo.control.shaping import Box
 from qpservo.control.status import StatusCode
@@ -32,24 +45,18 @@ from qpservo.robot import RobotModel
 
 ACTIVE_TOL = 1e-6
 """A bound within this of the solution counts as active [rad/s]."""
+GLOBAL_DAMPING = 1e-9
+"""mink's `damping` argument: on the whole diagonal."""
 
-
-@dataclass(frozen=True)
-class BuiltLimit(mink.Limit):
-    """A limit's rows as built this frame, handed to `mink.build_ik` as they are."""
-
-    name: str
-    constraint: mink.Constraint
-
-    def compute_qp_inequalities(self, configuration: mink.Configuration, dt: float) -> mink.Constraint:
-        return self.constraint
+ImageRows = tuple[str, np.ndarray, np.ndarray]
+"""(limit name, G, h) of one image limit's rows on the controlled joints' `dq`."""
 
 
 def active_limits(
     v: np.ndarray,
     dq: np.ndarray,
     boxes: Mapping[str, Box],
-    rows: Sequence[BuiltLimit],
+    rows: Sequence[ImageRows],
     joint_names: tuple[str, ...],
     dt_s: float,
     tol: float = ACTIVE_TOL,
@@ -59,63 +66,78 @@ def active_limits(
     for label, (lo, hi) in boxes.items():
         hit = (v <= lo + tol) | (v >= hi - tol)
         active += [f"{label}:{joint_names[i]}" for i in np.flatnonzero(hit)]
-    for limit in rows:
-        G, h = limit.constraint
-        if G is not None and h is not None and np.any(G @ dq >= h - tol * dt_s):
-            active.append(limit.name)
+    for name, G, h in rows:
+        if len(h) and np.any(G @ dq >= h - tol * dt_s):
+            active.append(name)
     return tuple(active)
 
 
+def reachable_rows(G: np.ndarray, h: np.ndarray, lb: np.ndarray, ub: np.ndarray, slack: float) -> np.ndarray:
+    """Which rows `G_i x <= h_i` some `x` in `[lb, ub]` brings within `slack` of their bound."""
+    return np.asarray(np.maximum(G * lb, G * ub).sum(axis=1) >= h - slack)
+
+
 class LimitedIK:
-    """One limited QP per frame around a law's task."""
+    """One limited QP per frame around a law's task, on the controlled joints."""
 
     def __init__(self, robot: RobotModel, config: ControllerConfig) -> None:
         self.robot = robot
         self.config = config
-        self.dt_s = config.control_period_s
         self.qp = QPSolver(config.solver, config.solver_eps)
-        self.posture_task = mink.PostureTask(robot.model, cost=config.posture_cost, gain=config.posture_gain)
-        self.damping_task = mink.DampingTask(robot.model, cost=config.damping_cost)
-        frozen = sorted(set(range(robot.nv)) - set(robot.controlled_dofs.tolist()))
-        self.constraints: tuple[mink.Task, ...] = (mink.DofFreezingTask(robot.model, frozen),) if frozen else ()
-        self._box_rows = joint_box_rows(robot)
-        self._posture_set = False
+        self.dofs = robot.controlled_dofs
+        self.qpos = robot.controlled_qpos
+        self._diagonal = config.posture_cost**2 + config.damping_cost**2 + GLOBAL_DAMPING
+        self._posture_weight = config.posture_gain * config.posture_cost**2
+        self._posture_q: np.ndarray | None = None
 
     def reset(self) -> None:
         """A new target: the posture task keeps the configuration of its first frame."""
-        self._posture_set = False
+        self._posture_q = None
 
     def solve(self, task: mink.Task, frame: Frame, code: StatusCode = StatusCode.SERVOING) -> LawResult:
         """The joint velocity of this frame's QP around `task`, its code, time and active limits."""
-        c, configuration = self.config, self.robot.configuration
-        if not self._posture_set:
-            self.posture_task.set_target(configuration.q.copy())
-            self._posture_set = True
         t0 = time.perf_counter()
-        image_limits = (
-            FieldOfViewLimit(frame.view.views, c.fov_margin_px, c.fov_gain),
-            FingertipSeparationLimit(frame.view.views, c.min_fingertip_separation_ratio, c.fov_gain),
-        )
-        joint_rows = tuple(BuiltLimit(name, box_constraint(self._box_rows, box, self.dt_s))
-                           for name, box in frame.boxes.items())
-        rows = tuple(BuiltLimit(lim.name, lim.compute_qp_inequalities(configuration, self.dt_s))
-                     for lim in image_limits)
-        tasks = (task, self.posture_task, self.damping_task)
-        dq = self._solve(tasks, (*joint_rows, *rows))
-        if dq is None:
+        q = self.robot.configuration.q
+        if self._posture_q is None:
+            self._posture_q = q.copy()
+        record = QPRecord(task, q.copy(), self._posture_q, frame.v_prev, frame.dt_s, frame.view.views,
+                          frame.fingertips_px, image_rows=True)
+        lo, hi = frame.box
+        if np.any(hi < lo):  # a joint box is empty: no step keeps every limit
+            return LawResult(StatusCode.QP_FAILED, solve_us=(time.perf_counter() - t0) * 1e6, qp=record)
+        qp, rows = self._compile(task, frame, q, self._posture_q)
+        dq = self.qp.solve(qp)
+        if dq is None and len(qp.h):
             code = StatusCode.FOV_RELAXED
-            dq = self._solve(tasks, joint_rows)
+            record = dataclasses.replace(record, image_rows=False)
+            dq = self.qp.solve(qp.without_rows())
         solve_us = (time.perf_counter() - t0) * 1e6
-        inputs = QPInputs(tasks, (*frame.joint_limits, *image_limits), self.constraints)
         if dq is None:
-            return LawResult(StatusCode.QP_FAILED, solve_us=solve_us, qp=inputs)
-        v = dq[self.robot.controlled_dofs] / self.dt_s
-        names = self.robot.spec.controlled_joints
-        active = active_limits(v, dq, frame.boxes, rows, names, self.dt_s)
-        return LawResult(code, v, solve_us, active, inputs)
+            return LawResult(StatusCode.QP_FAILED, solve_us=solve_us, qp=record)
+        v = dq / frame.dt_s
+        active = active_limits(v, dq, frame.boxes, rows, self.robot.spec.controlled_joints, frame.dt_s)
+        return LawResult(code, v, solve_us, active, record)
 
-    def _solve(self, tasks: Sequence[mink.Task], limits: Sequence[mink.Limit]) -> np.ndarray | None:
-        problem = mink.build_ik(
-            self.robot.configuration, tasks, self.dt_s, damping=1e-9, limits=limits, constraints=list(self.constraints)
+    def _compile(
+        self, task: mink.Task, frame: Frame, q: np.ndarray, posture_q: np.ndarray
+    ) -> tuple[BoxQP, list[ImageRows]]:
+        """This frame's `BoxQP` (module docstring) and its image rows by limit."""
+        c, conf, dt = self.config, self.robot.configuration, frame.dt_s
+        WJ = task.cost[:, None] * task.compute_jacobian(conf)[:, self.dofs]
+        r = task.cost * (task.gain * task.compute_error(conf))
+        H = WJ.T @ WJ
+        H.flat[:: len(self.dofs) + 1] += self._diagonal + task.lm_damping * float(r @ r)
+        g = r @ WJ + self._posture_weight * (q[self.qpos] - posture_q[self.qpos])
+        lb, ub = frame.box[0] * dt, frame.box[1] * dt
+        views, pixels = frame.view.views, frame.fingertips_px
+        built = (
+            ("fov", *field_of_view_rows(views, pixels, c.fov_margin_px, c.fov_gain, self.dofs)),
+            ("separation", *separation_rows(views, pixels, c.min_fingertip_separation_ratio, c.fov_gain, self.dofs)),
         )
-        return self.qp.solve(problem)
+        rows = []
+        for name, G, h in built:
+            keep = reachable_rows(G, h, lb, ub, ACTIVE_TOL * dt)
+            rows.append((name, G[keep], h[keep]))
+        G = np.vstack([G for _, G, _ in rows])
+        h = np.concatenate([h for _, _, h in rows])
+        return BoxQP(H, g, lb, ub, G, h), rows
