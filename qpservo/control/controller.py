@@ -148,6 +148,7 @@ class Controller:
             solve_us=result.solve_us,
             solver=self.law.solver,
             active_limits=result.active_limits + conflicts,
+            build_us=result.build_us,
         )
         return Command(self.robot.spec.controlled_joints, v, a), status
 

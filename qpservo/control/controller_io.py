@@ -91,7 +91,8 @@ class Command:
 
 @dataclass(frozen=True)
 class ControllerStatus:
-    """What happened this frame. `error` is `s - s*` (px, and rad for angles)."""
+    """What happened this frame. `error` is `s - s*` (px, and rad for angles); `build_us` and
+    `solve_us` the time spent building the QP and in its solver [us]."""
 
     code: StatusCode
     error: np.ndarray
@@ -100,3 +101,4 @@ class ControllerStatus:
     solve_us: float
     solver: str
     active_limits: tuple[str, ...]
+    build_us: float = 0.0

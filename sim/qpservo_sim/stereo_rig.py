@@ -51,18 +51,7 @@ class StereoRig:
         return left, right
 
     def _camera_model(self, name: str) -> PinholeCamera:
-        cam = self.model.camera(name)
-        width, height = (int(v) for v in self.model.cam_resolution[cam.id])
-        fy = (height / 2.0) / math.tan(math.radians(float(cam.fovy[0])) / 2.0)
-        K = np.array([[fy, 0.0, (width - 1) / 2.0], [0.0, fy, (height - 1) / 2.0], [0, 0, 1]])
-        R = np.zeros(9)
-        mujoco.mju_quat2Mat(R, cam.quat)
-        T = np.eye(4)
-        T[:3, :3] = R.reshape(3, 3) @ R_MJCAM_OPTICAL
-        T[:3, 3] = cam.pos
-        body = int(cam.bodyid[0])
-        parent = "world" if body == 0 else self.model.body(body).name
-        return PinholeCamera(width, height, K, parent_frame=parent, T_parent_cam=T)
+        return mjcf_camera_model(self.model, name)
 
     def T_world_cam(self, name: str) -> np.ndarray:
         """Pose of camera `name`'s optical frame in the world, now [m]."""
@@ -124,3 +113,19 @@ class StereoRig:
         if self._renderer is not None:
             self._renderer.close()
             self._renderer = None
+
+
+def mjcf_camera_model(model: mujoco.MjModel, name: str) -> PinholeCamera:
+    """The true model of MJCF camera `name`: intrinsics and optical-frame pose in its parent."""
+    cam = model.camera(name)
+    width, height = (int(v) for v in model.cam_resolution[cam.id])
+    fy = (height / 2.0) / math.tan(math.radians(float(cam.fovy[0])) / 2.0)
+    K = np.array([[fy, 0.0, (width - 1) / 2.0], [0.0, fy, (height - 1) / 2.0], [0, 0, 1]])
+    R = np.zeros(9)
+    mujoco.mju_quat2Mat(R, cam.quat)
+    T = np.eye(4)
+    T[:3, :3] = R.reshape(3, 3) @ R_MJCAM_OPTICAL
+    T[:3, 3] = cam.pos
+    body = int(cam.bodyid[0])
+    parent = "world" if body == 0 else model.body(body).name
+    return PinholeCamera(width, height, K, parent_frame=parent, T_parent_cam=T)

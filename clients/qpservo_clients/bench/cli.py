@@ -1,35 +1,19 @@
 """`qpservo bench`: performance figures, measured side by side in one run.
 
-QP figures replay one recorded closed-loop servo run of the 7-DoF stereo task with
-every limit (velocity, acceleration, braking position, field of view, fingertip
-separation) and time, on the same states: our controller's build + solve per backend
-(`osqp` is the persistent warm-started workspace, `qpsolvers-X` and plain names go
-through qpsolvers), the whole `Controller.step`, and a plain `mink.solve_ik` call on
-the same tasks and limits with the same backend. Sim, perception and service figures come from their own modules.
+QP figures (`bench.qp`) replay a recorded closed-loop servo run per robot and time, on
+the same states, the controller per solver and its peers (mink, Pink). Sim, perception
+and service figures come from their own modules.
 """
 
 from __future__ import annotations
 
 import argparse
-import contextlib
 import importlib
 import json
 import platform
-import time
-import warnings
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
-
-import mink
-import numpy as np
-from qpsolvers.warnings import SparseConversionWarning
-
-from qpservo.config import ControllerConfig
-from qpservo.control.controller import Controller, Observation, StereoTarget
-from qpservo.control.qp_backends import QPSOLVERS_PREFIX, WARM_OSQP, available_solvers
-from qpservo.robot import RobotModel
-from qpservo_clients.bench.stats import summarize
 
 HELP = "run the performance benchmarks and print (or save with --json) their figures"
 
@@ -69,79 +53,11 @@ def _resolution(text: str) -> tuple[int, int]:
     return width, height
 
 
-def record_servo_run(frames: int) -> tuple[Any, list[Observation], StereoTarget]:
-    """A closed-loop kinematic servo run: the observations a real run would feed the QP."""
-    from qpservo_sim.kinematic import KinematicWorld  # evaluation-side world, not the controller
-
-    world = KinematicWorld()
-    goal = KinematicWorld(np.array([0.5, 0.25, 0.1, -1.8, 0.1, 2.1, 1.0]), world.cameras)
-    obs_goal = goal.observe()
-    centre = [px.mean(axis=0) for px in obs_goal.fingertips_px if px is not None]
-    target = StereoTarget(tuple(centre[0]), tuple(centre[1]))
-    controller = Controller(RobotModel(world.spec), world.cameras)
-    controller.set_target(target)
-    observations = []
-    for _ in range(frames):
-        obs = world.observe()
-        observations.append(obs)
-        command, status = controller.step(obs)
-        world.apply(command, controller.dt_s)
-        if not status.code.is_moving_to_target:  # restart so every frame is a real solve
-            world = KinematicWorld(cameras=world.cameras)
-            controller.reset()
-            controller.set_target(target)
-    return world, observations, target
-
-
-def bench_qp(frames: int) -> dict[str, Any]:
-    """`qp_solve_us` per solver, `controller_step_us`, and `mink_solve_ik_us` on the same states."""
-    world, observations, target = record_servo_run(frames)
-    results: dict[str, Any] = {"frames": len(observations), "solvers": {}}
-    for solver in available_solvers():
-        controller = Controller(RobotModel(world.spec), world.cameras, ControllerConfig(solver=solver))
-        solve_us, step_us, mink_us = [], [], []
-        for obs in observations:
-            controller.reset()
-            controller.set_target(target)
-            t0 = time.perf_counter()
-            _, status = controller.step(obs)
-            step_us.append(time.perf_counter() - t0)
-            solve_us.append(status.solve_us * 1e-6)
-            mink_s = _time_mink_solve_ik(controller, solver.removeprefix(QPSOLVERS_PREFIX)
-                                         if solver != WARM_OSQP else "osqp")
-            if mink_s is not None:
-                mink_us.append(mink_s)
-        results["solvers"][solver] = {
-            "qp_solve_us": summarize(solve_us, 1e6),
-            "controller_step_us": summarize(step_us, 1e6),
-            "mink_solve_ik_us": summarize(mink_us, 1e6),
-        }
-        ratio = results["solvers"][solver]["qp_solve_us"]["p50"] / results["solvers"][solver]["mink_solve_ik_us"]["p50"]
-        results["solvers"][solver]["qp_solve_over_mink_p50"] = ratio
-    return results
-
-
-def _time_mink_solve_ik(controller: Controller, solver: str) -> float | None:
-    """One plain `mink.solve_ik` on the tasks and limits of the controller's last QP [s]
-    (None when that frame built none)."""
-    qp = controller.last_qp
-    if qp is None:
-        return None
-    t0 = time.perf_counter()
-    with contextlib.suppress(mink.NoSolutionFound), warnings.catch_warnings():
-        # the peer as a user runs it: qpsolvers converts the dense matrices for OSQP and says so
-        warnings.simplefilter("ignore", SparseConversionWarning)
-        mink.solve_ik(
-            controller.robot.configuration, qp.tasks, controller.dt_s, solver, damping=1e-9,
-            limits=qp.limits, constraints=list(qp.constraints) or None,
-        )
-    return time.perf_counter() - t0
-
-
 def _section(name: str) -> Callable[[argparse.Namespace], dict[str, Any]]:
     """The benchmark function of a section (modules imported only when run)."""
     if name == "qp":
-        return lambda args: bench_qp(args.frames)
+        qp_bench = importlib.import_module("qpservo_clients.bench.qp")
+        return lambda args: qp_bench.bench_qp(args.frames)
     if name == "sim":
         sim_bench = importlib.import_module("qpservo_clients.bench.sim")
         return lambda args: {**sim_bench.bench_render_stereo(), **sim_bench.bench_sim_step()}

@@ -80,7 +80,7 @@ class LawResult:
     Attributes:
         code: SERVOING, or why not (CONVERGED, UNREACHABLE, FOV_RELAXED, QP_FAILED, ...).
         velocity_rad_s: the controlled joints' velocity, or None to brake.
-        solve_us: time spent building and solving a QP [us] (0 without one).
+        build_us, solve_us: time spent building the QP and in its solver [us] (0 without one).
         active_limits: limits the solution touches (`velocity:joint1`, `fov`, ...).
         qp: what the QP was built from, when there was one.
     """
@@ -88,6 +88,7 @@ class LawResult:
     code: StatusCode
     velocity_rad_s: np.ndarray | None = None
     solve_us: float = 0.0
+    build_us: float = 0.0
     active_limits: tuple[str, ...] = ()
     qp: QPRecord | None = None
 

@@ -104,19 +104,21 @@ class LimitedIK:
                           frame.fingertips_px, image_rows=True)
         lo, hi = frame.box
         if np.any(hi < lo):  # a joint box is empty: no step keeps every limit
-            return LawResult(StatusCode.QP_FAILED, solve_us=(time.perf_counter() - t0) * 1e6, qp=record)
+            return LawResult(StatusCode.QP_FAILED, build_us=(time.perf_counter() - t0) * 1e6, qp=record)
         qp, rows = self._compile(task, frame, q, self._posture_q)
+        t1 = time.perf_counter()
         dq = self.qp.solve(qp)
         if dq is None and len(qp.h):
             code = StatusCode.FOV_RELAXED
             record = dataclasses.replace(record, image_rows=False)
             dq = self.qp.solve(qp.without_rows())
-        solve_us = (time.perf_counter() - t0) * 1e6
+        t2 = time.perf_counter()
+        build_us, solve_us = (t1 - t0) * 1e6, (t2 - t1) * 1e6
         if dq is None:
-            return LawResult(StatusCode.QP_FAILED, solve_us=solve_us, qp=record)
+            return LawResult(StatusCode.QP_FAILED, solve_us=solve_us, build_us=build_us, qp=record)
         v = dq / frame.dt_s
         active = active_limits(v, dq, frame.boxes, rows, self.robot.spec.controlled_joints, frame.dt_s)
-        return LawResult(code, v, solve_us, active, record)
+        return LawResult(code, v, solve_us, build_us, active, record)
 
     def _compile(
         self, task: mink.Task, frame: Frame, q: np.ndarray, posture_q: np.ndarray
