@@ -124,7 +124,7 @@ class PinholeCamera:
 
     @property
     def has_distortion(self) -> bool:
-        return bool(np.any(self.D != 0.0))
+        return bool((self.D != 0.0).any())
 
     def project(self, P_cam: np.ndarray) -> np.ndarray:
         """Ideal pixels (N, 2) of points (N, 3) or (3,) in the optical frame.

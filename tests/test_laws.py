@@ -46,7 +46,8 @@ def frame(robot: RobotModel, target_s: np.ndarray, with_angle: bool, v_prev: np.
     error = view.features(with_angle)[0] - target_s
     v_prev = np.zeros(7) if v_prev is None else v_prev
     boxes = Controller(robot, WORLD.cameras, CONFIG).joint_boxes(v_prev)
-    pixels = tuple(v.px for v in view.views)
+    assert view.model is not None
+    pixels = view.model.px
     return Frame(error, with_angle, 0.5, target_s, view, pixels, v_prev, boxes, intersect_boxes(boxes.values()), DT_S)
 
 

@@ -12,6 +12,7 @@ from collections import Counter
 import mink
 import numpy as np
 import pytest
+from controller_states import sample_state
 
 from qpservo.config import ControllerConfig
 from qpservo.control.controller import Controller, ControllerStatus, Observation
@@ -19,7 +20,6 @@ from qpservo.control.laws.mink_reference import configuration_at, mink_inputs
 from qpservo.control.status import StatusCode
 from qpservo.robot import RobotModel
 from qpservo_clients.bench.qp import record_servo_run
-from controller_states import sample_state
 
 TOL_RAD_S = 1e-5
 CONFIG = ControllerConfig(solver="daqp")

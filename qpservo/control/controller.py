@@ -178,7 +178,7 @@ class Controller:
             return LawResult(StatusCode.QP_FAILED), error
         if math.isnan(self._initial_error_norm_px):
             self._initial_error_norm_px = float(np.linalg.norm(pixel_error_norms(error, target.with_angle)))
-        frame = Frame(error, target.with_angle, target.tolerance_px, target_s, self.view, tuple(measured), v_prev,
+        frame = Frame(error, target.with_angle, target.tolerance_px, target_s, self.view, np.array(measured), v_prev,
                       boxes, box, self.dt_s)
         return self.law.command(frame), error
 

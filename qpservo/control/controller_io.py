@@ -74,7 +74,7 @@ class Observation:
         missing = [j for j in controlled_joints if j not in names]
         if missing:
             raise InvalidInputError(f"joint state lacks controlled joints {missing}")
-        if not (np.all(np.isfinite(q)) and np.all(np.isfinite(qdot))):
+        if not (np.isfinite(q).all() and np.isfinite(qdot).all()):
             raise InvalidInputError("joint positions and velocities must be finite")
         index = {n: i for i, n in enumerate(names)}
         return q, np.array([qdot[index[j]] for j in controlled_joints])

@@ -49,7 +49,7 @@ def check_fingertips(fingertips_px: np.ndarray) -> np.ndarray:
     px = np.asarray(fingertips_px, dtype=float)
     if px.shape != (2, 2):
         raise InvalidInputError(f"fingertip pixels must have shape (2, 2), got {px.shape}")
-    if not np.all(np.isfinite(px)):
+    if not np.isfinite(px).all():
         raise InvalidInputError(f"fingertip pixels must be finite, got {px.tolist()}")
     return px
 
@@ -133,24 +133,47 @@ class _Mount:
         self.centre = np.array([camera.cx, camera.cy])
 
 
+@dataclass(frozen=True)
+class ModelView:
+    """The model's fingertips in every camera, stacked: pixels `px` (c, 2, 2), pixel Jacobians
+    `J` (c, 2, 2, nv), optical-frame points `P_cam` (c, 2, 3); the cameras' `image_size`
+    (c, 2) and mean focal lengths `focal_px` (c,) [px]."""
+
+    px: np.ndarray
+    J: np.ndarray
+    P_cam: np.ndarray
+    image_size: np.ndarray
+    focal_px: np.ndarray
+
+
 class StereoView:
     """The model's fingertips in every camera at the robot's configuration, computed once
     per control period (`update`) and shared by the image task and the image limits.
 
     Site and body ids are looked up once; the fingertip Jacobians (shared by the cameras)
     and each moving camera's mount Jacobian are written by `mujoco.mj_jac` into arrays
-    kept from frame to frame. Each update makes new `views` (earlier ones stay valid)."""
+    kept from frame to frame. Each update makes a new `model` (earlier ones stay valid)."""
 
     def __init__(self, robot: RobotModel, cameras: Sequence[PinholeCamera]) -> None:
         self.robot = robot
         self.cameras = tuple(cameras)
-        self.views: tuple[CameraView, ...] = ()
+        self.model: ModelView | None = None
         m = robot.model
         self._sites = np.array([robot.frame_id(site)[1] for site in robot.spec.fingertip_sites])
         self._site_bodies = [int(m.site_bodyid[s]) for s in self._sites]
         self._mounts = [_Mount(robot, camera) for camera in self.cameras]
         self._J_tips = np.zeros((2, 3, m.nv))
         self._J_mount = np.zeros((2, 3, m.nv))  # linear, angular of the mount point
+        self._image_size = np.array([[c.width, c.height] for c in self.cameras], dtype=float)
+        self._focal_px = np.array([0.5 * (c.fx + c.fy) for c in self.cameras])
+
+    @property
+    def views(self) -> tuple[CameraView, ...]:
+        """The model view per camera (empty before the first `update`)."""
+        if self.model is None:
+            return ()
+        v = self.model
+        return tuple(CameraView(cam, v.px[i], v.J[i], v.P_cam[i]) for i, cam in enumerate(self.cameras))
 
     def update(self) -> None:
         """Recompute after the robot's configuration changed.
@@ -162,10 +185,13 @@ class StereoView:
         P_w = d.site_xpos[self._sites]
         for k in range(2):
             mujoco.mj_jac(m, d, self._J_tips[k], None, P_w[k], self._site_bodies[k])
-        self.views = tuple(self._camera_view(cam, mount, P_w) for cam, mount in
-                           zip(self.cameras, self._mounts, strict=True))
+        c = len(self.cameras)
+        px, J, P_cam = np.empty((c, 2, 2)), np.empty((c, 2, 2, m.nv)), np.empty((c, 2, 3))
+        for i, mount in enumerate(self._mounts):
+            px[i], J[i], P_cam[i] = self._camera_view(mount, P_w)
+        self.model = ModelView(px, J, P_cam, self._image_size, self._focal_px)
 
-    def _camera_view(self, camera: PinholeCamera, mount: _Mount, P_w: np.ndarray) -> CameraView:
+    def _camera_view(self, mount: _Mount, P_w: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Pixels, pixel Jacobians and optical points of the fingertips (module docstring)."""
         d = self.robot.data
         if mount.frame is None:
@@ -182,25 +208,24 @@ class StereoView:
                              zip(self._J_tips, P_w, strict=True)])
         P_cam = (P_w - p_wc) @ R_wc
         Z = P_cam[:, 2:]
-        if not np.all(Z > MIN_DEPTH_M):
+        if not (Z > MIN_DEPTH_M).all():
             raise InvalidCameraError(
                 f"points must be in front of the camera (Z > {MIN_DEPTH_M} m), got Z = {Z.ravel().tolist()}"
             )
         xy = P_cam[:, :2] / Z
-        px = mount.focal * xy + mount.centre
         # d(u, v)/dP_cam = [[fx/Z, 0, -fx X/Z^2], [0, fy/Z, -fy Y/Z^2]], per fingertip
         J_proj = np.zeros((2, 2, 3))
         J_proj[:, 0, 0], J_proj[:, 1, 1] = mount.focal[0] / Z[:, 0], mount.focal[1] / Z[:, 0]
         J_proj[:, :, 2] = -(mount.focal * xy) / Z
-        J = J_proj @ (R_wc.T @ dP_w)
-        return CameraView(camera, px, J, P_cam)
+        return mount.focal * xy + mount.centre, J_proj @ (R_wc.T @ dP_w), P_cam
 
     def features(self, with_angle: bool) -> tuple[np.ndarray, np.ndarray]:
         """Model features `s` (k,) and their Jacobian `ds/dq` (k, nv)."""
-        if not self.views:
+        if self.model is None:
             raise InvalidInputError("StereoView has not been updated at this configuration")
-        s = np.concatenate([camera_features(v.px, with_angle) for v in self.views])
-        J = np.vstack([camera_feature_jacobian(v.px, v.J, with_angle) for v in self.views])
+        v = self.model
+        s = np.concatenate([camera_features(px, with_angle) for px in v.px])
+        J = np.vstack([camera_feature_jacobian(px, J, with_angle) for px, J in zip(v.px, v.J, strict=True)])
         return s, J
 
 
@@ -229,4 +254,4 @@ def stereo_error(s: np.ndarray, s_target: np.ndarray, with_angle: bool) -> np.nd
 def pixel_error_norms(e: np.ndarray, with_angle: bool) -> np.ndarray:
     """Image-point error norm of each camera [px] (angles excluded)."""
     per = features_per_camera(with_angle)
-    return np.array([np.hypot(e[i * per], e[i * per + 1]) for i in range(len(e) // per)])
+    return np.asarray(np.hypot(e[0::per], e[1::per]))

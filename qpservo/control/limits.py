@@ -22,7 +22,7 @@ QP rows on `dq = v dt` are `box_constraint` (the same rows as mink's velocity li
 
 The image rows are built each frame about the MEASURED fingertip pixels (a model pixel can
 be tens of pixels off with calibration error, and one outside the image would block a
-direction for good) with the model's Jacobians (`StereoView.views`, at the measured joint
+direction for good) with the model's Jacobians (`StereoView.model`, at the measured joint
 positions), on the columns asked for: the controlled DoFs in the compiled QP, every DoF in
 `FieldOfViewLimit` and `FingertipSeparationLimit`, their mink form (the reference model the
 compiled QP is checked against). Every limit returns its constraint as data; none keeps
@@ -32,12 +32,11 @@ state between frames.
 from __future__ import annotations
 
 import abc
-from collections.abc import Sequence
 
 import mink
 import numpy as np
 
-from qpservo.control.features import CameraView
+from qpservo.control.features import ModelView
 from qpservo.robot import RobotModel
 
 Columns = slice | np.ndarray
@@ -115,37 +114,33 @@ class PositionLimit(JointVelocityBoxLimit):
 
 
 def field_of_view_rows(
-    views: Sequence[CameraView], pixels: Sequence[np.ndarray], margin_px: float, gain: float, columns: Columns
+    view: ModelView, pixels: np.ndarray, margin_px: float, gain: float, columns: Columns
 ) -> tuple[np.ndarray, np.ndarray]:
     """`G dq <= h` keeping each fingertip `margin_px` inside every image, linearised about
-    `pixels` (per camera (2, 2): the measured fingertips, or the model's) with the model's
-    Jacobian on `columns`: `+-J_px dq <= max(gain (bound - px), 0)`, 8 rows per camera."""
-    G_rows, h_rows = [], []
-    for v, px in zip(views, pixels, strict=True):
-        J = v.J[:, :, columns].reshape(4, -1)
-        hi = np.array([v.camera.width, v.camera.height]) - 0.5 - margin_px
-        G_rows += [J, -J]
-        h_rows += [gain * (hi - px).ravel(), gain * (px - (margin_px - 0.5)).ravel()]
-    return np.vstack(G_rows), np.maximum(np.concatenate(h_rows), 0.0)
+    `pixels` (c, 2, 2: the measured fingertips, or the model's) with the model's Jacobian on
+    `columns`: `+-J_px dq <= max(gain (bound - px), 0)`, 8 rows per camera."""
+    J = view.J[..., columns]
+    J = J.reshape(-1, J.shape[-1])
+    hi = view.image_size[:, None, :] - 0.5 - margin_px
+    h = gain * np.concatenate([(hi - pixels).ravel(), (pixels - (margin_px - 0.5)).ravel()])
+    return np.concatenate([J, -J]), np.maximum(h, 0.0)
 
 
 def separation_rows(
-    views: Sequence[CameraView], pixels: Sequence[np.ndarray], ratio: float, gain: float, columns: Columns
+    view: ModelView, pixels: np.ndarray, ratio: float, gain: float, columns: Columns
 ) -> tuple[np.ndarray, np.ndarray]:
     """`G dq <= h` keeping the fingertips `ratio f L / Z` apart in every image (one row per
     camera), linearised about `pixels` (as `field_of_view_rows`), `L` and `Z` the model's:
     `d separation = (delta / |delta|)^T (J_a - J_b) dq >= -gain (separation - required)`."""
-    G_rows, h = [], np.empty(len(views))
-    for i, (v, px) in enumerate(zip(views, pixels, strict=True)):
-        J = v.J[:, :, columns]
-        length_m = float(np.linalg.norm(v.P_cam[0] - v.P_cam[1]))
-        focal_px = 0.5 * (v.camera.fx + v.camera.fy)
-        required = ratio * focal_px * length_m / (0.5 * float(v.P_cam[0, 2] + v.P_cam[1, 2]))
-        delta = px[0] - px[1]
-        separation = float(np.hypot(delta[0], delta[1]))
-        G_rows.append(-(delta / max(separation, 1e-9)) @ (J[0] - J[1]))
-        h[i] = max(gain * (separation - required), 0.0)
-    return np.array(G_rows), h
+    P = view.P_cam
+    length_m = np.linalg.norm(P[:, 0] - P[:, 1], axis=1)
+    required = ratio * view.focal_px * length_m / (0.5 * (P[:, 0, 2] + P[:, 1, 2]))
+    delta = pixels[:, 0] - pixels[:, 1]
+    separation = np.hypot(delta[:, 0], delta[:, 1])
+    direction = delta / np.maximum(separation, 1e-9)[:, None]
+    J = view.J[..., columns]
+    G = -np.einsum("ca,can->cn", direction, J[:, 0] - J[:, 1])
+    return G, np.maximum(gain * (separation - required), 0.0)
 
 
 class FieldOfViewLimit(mink.Limit):
@@ -153,15 +148,14 @@ class FieldOfViewLimit(mink.Limit):
 
     name = "fov"
 
-    def __init__(self, views: Sequence[CameraView], pixels: Sequence[np.ndarray], margin_px: float,
-                 gain: float) -> None:
-        self.views = tuple(views)
-        self.pixels = tuple(pixels)
+    def __init__(self, view: ModelView, pixels: np.ndarray, margin_px: float, gain: float) -> None:
+        self.view = view
+        self.pixels = pixels
         self.margin_px = margin_px
         self.gain = gain
 
     def compute_qp_inequalities(self, configuration: mink.Configuration, dt: float) -> mink.Constraint:
-        G, h = field_of_view_rows(self.views, self.pixels, self.margin_px, self.gain, ALL_COLUMNS)
+        G, h = field_of_view_rows(self.view, self.pixels, self.margin_px, self.gain, ALL_COLUMNS)
         return mink.Constraint(G=G, h=h)
 
 
@@ -170,12 +164,12 @@ class FingertipSeparationLimit(mink.Limit):
 
     name = "separation"
 
-    def __init__(self, views: Sequence[CameraView], pixels: Sequence[np.ndarray], ratio: float, gain: float) -> None:
-        self.views = tuple(views)
-        self.pixels = tuple(pixels)
+    def __init__(self, view: ModelView, pixels: np.ndarray, ratio: float, gain: float) -> None:
+        self.view = view
+        self.pixels = pixels
         self.ratio = ratio
         self.gain = gain
 
     def compute_qp_inequalities(self, configuration: mink.Configuration, dt: float) -> mink.Constraint:
-        G, h = separation_rows(self.views, self.pixels, self.ratio, self.gain, ALL_COLUMNS)
+        G, h = separation_rows(self.view, self.pixels, self.ratio, self.gain, ALL_COLUMNS)
         return mink.Constraint(G=G, h=h)

@@ -44,8 +44,9 @@ DENSE_PROXQP = "proxsuite"
 QPSOLVERS_PREFIX = "qpsolvers-"
 """`qpsolvers-osqp`: a backend through qpsolvers' per-call path (for comparison)."""
 OSQP_MAX_ITER = 4000
-OSQP_TIME_LIMIT_S = 5e-3
-"""Bounds on one OSQP solve (the QP has ~7 variables: it takes tens of iterations)."""
+OSQP_TIME_LIMIT_S = 0.02
+"""Bounds on one OSQP solve: it takes tens of iterations on ~7 variables; the time limit (wall
+clock, so a preempted process can hit it) keeps a solve well inside a 33 ms camera period."""
 
 
 class Backend(Protocol):
@@ -245,6 +246,6 @@ class QPSolver:
             x = self._backend.solve(qp)
         except Exception:  # a backend error is a failed solve, never a crash
             return None
-        if x is None or not np.all(np.isfinite(x)):
+        if x is None or not np.isfinite(x).all():
             return None
         return x

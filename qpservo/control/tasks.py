@@ -65,7 +65,7 @@ class StereoImageTask(mink.Task):
     ) -> None:
         error = np.asarray(error, dtype=float)
         cost = image_task_cost(with_angle, angle_weight_px_per_rad, len(error) // features_per_camera(with_angle))
-        if error.shape != cost.shape or not np.all(np.isfinite(error)) or jacobian.shape[0] != len(error):
+        if error.shape != cost.shape or not np.isfinite(error).all() or jacobian.shape[0] != len(error):
             raise InvalidInputError(
                 f"stereo error must be {cost.shape[0]} finite values with one Jacobian row each, "
                 f"got {error.tolist()} and a Jacobian of shape {jacobian.shape}"

@@ -42,9 +42,9 @@ class ImageServo:
         """This frame's code, and the image task to servo (None: brake)."""
         c = self.config
         error, with_angle = frame.error, frame.with_angle
-        within = bool(np.all(pixel_error_norms(error, with_angle) <= frame.tolerance_px))
+        within = bool((pixel_error_norms(error, with_angle) <= frame.tolerance_px).all())
         if with_angle:
-            within &= bool(np.all(np.abs(error[2::3]) <= math.radians(c.tolerance_angle_deg)))
+            within &= bool((np.abs(error[2::3]) <= math.radians(c.tolerance_angle_deg)).all())
         weighted = float(np.linalg.norm(self._cost[with_angle] * error))
         code = self.progress.update(within, weighted)
         tracking = code is StatusCode.CONVERGED and c.after_convergence is AfterConvergence.TRACK

@@ -16,7 +16,7 @@ from typing import Protocol
 import mink
 import numpy as np
 
-from qpservo.control.features import CameraView, StereoView
+from qpservo.control.features import ModelView, StereoView
 from qpservo.control.shaping import Box
 from qpservo.control.status import StatusCode
 
@@ -31,7 +31,7 @@ class Frame:
         tolerance_px: each camera's point error counted as reached.
         target_s: the target features (undistorted px, rad), left over right.
         view: the model's fingertips in every camera, updated for this frame.
-        fingertips_px: the measured fingertips (undistorted px), per camera (2, 2).
+        fingertips_px: the measured fingertips (undistorted px), (c, 2, 2) left over right.
         v_prev: the previous command (or the measured velocity) [rad/s].
         boxes: the velocity, acceleration (around `v_prev`) and braking-position boxes by
             name [rad/s], and `box` their intersection: what commands are clipped to.
@@ -43,7 +43,7 @@ class Frame:
     tolerance_px: float
     target_s: np.ndarray
     view: StereoView
-    fingertips_px: tuple[np.ndarray, ...]
+    fingertips_px: np.ndarray
     v_prev: np.ndarray
     boxes: Mapping[str, Box]
     box: Box
@@ -59,7 +59,7 @@ class QPRecord:
         task: the law's task (built at `q`).
         q: the model's configuration (nq,); `posture_q`: the posture task's target (nq,).
         v_prev, dt_s: the acceleration limit's previous command [rad/s] and the period [s].
-        views, fingertips_px: the model view and the measured fingertips the image rows
+        view, fingertips_px: the model view and the measured fingertips the image rows
             were linearised with; `image_rows`: False when the image limits were relaxed.
     """
 
@@ -68,8 +68,8 @@ class QPRecord:
     posture_q: np.ndarray
     v_prev: np.ndarray
     dt_s: float
-    views: tuple[CameraView, ...]
-    fingertips_px: tuple[np.ndarray, ...]
+    view: ModelView
+    fingertips_px: np.ndarray
     image_rows: bool
 
 

@@ -36,6 +36,7 @@ import numpy as np
 
 from qpservo.config import ControllerConfig
 from qpservo.control.box_qp import BoxQP
+from qpservo.control.features import ModelView
 from qpservo.control.laws.law import Frame, LawResult, QPRecord
 from qpservo.control.limits import field_of_view_rows, separation_rows
 from qpservo.control.qp_backends import QPSolver
@@ -67,7 +68,7 @@ def active_limits(
         hit = (v <= lo + tol) | (v >= hi - tol)
         active += [f"{label}:{joint_names[i]}" for i in np.flatnonzero(hit)]
     for name, G, h in rows:
-        if len(h) and np.any(G @ dq >= h - tol * dt_s):
+        if len(h) and (G @ dq >= h - tol * dt_s).any():
             active.append(name)
     return tuple(active)
 
@@ -100,12 +101,14 @@ class LimitedIK:
         q = self.robot.configuration.q
         if self._posture_q is None:
             self._posture_q = q.copy()
-        record = QPRecord(task, q.copy(), self._posture_q, frame.v_prev, frame.dt_s, frame.view.views,
-                          frame.fingertips_px, image_rows=True)
+        view = frame.view.model
+        assert view is not None, "the controller updates the view before the law runs"
+        record = QPRecord(task, q.copy(), self._posture_q, frame.v_prev, frame.dt_s, view, frame.fingertips_px,
+                          image_rows=True)
         lo, hi = frame.box
-        if np.any(hi < lo):  # a joint box is empty: no step keeps every limit
+        if (hi < lo).any():  # a joint box is empty: no step keeps every limit
             return LawResult(StatusCode.QP_FAILED, build_us=(time.perf_counter() - t0) * 1e6, qp=record)
-        qp, rows = self._compile(task, frame, q, self._posture_q)
+        qp, rows = self._compile(task, frame, view, q, self._posture_q)
         t1 = time.perf_counter()
         dq = self.qp.solve(qp)
         if dq is None and len(qp.h):
@@ -121,7 +124,7 @@ class LimitedIK:
         return LawResult(code, v, solve_us, build_us, active, record)
 
     def _compile(
-        self, task: mink.Task, frame: Frame, q: np.ndarray, posture_q: np.ndarray
+        self, task: mink.Task, frame: Frame, view: ModelView, q: np.ndarray, posture_q: np.ndarray
     ) -> tuple[BoxQP, list[ImageRows]]:
         """This frame's `BoxQP` (module docstring) and its image rows by limit."""
         c, conf, dt = self.config, self.robot.configuration, frame.dt_s
@@ -131,10 +134,10 @@ class LimitedIK:
         H.flat[:: len(self.dofs) + 1] += self._diagonal + task.lm_damping * float(r @ r)
         g = r @ WJ + self._posture_weight * (q[self.qpos] - posture_q[self.qpos])
         lb, ub = frame.box[0] * dt, frame.box[1] * dt
-        views, pixels = frame.view.views, frame.fingertips_px
+        pixels = frame.fingertips_px
         built = (
-            ("fov", *field_of_view_rows(views, pixels, c.fov_margin_px, c.fov_gain, self.dofs)),
-            ("separation", *separation_rows(views, pixels, c.min_fingertip_separation_ratio, c.fov_gain, self.dofs)),
+            ("fov", *field_of_view_rows(view, pixels, c.fov_margin_px, c.fov_gain, self.dofs)),
+            ("separation", *separation_rows(view, pixels, c.min_fingertip_separation_ratio, c.fov_gain, self.dofs)),
         )
         rows = []
         for name, G, h in built:

@@ -45,8 +45,8 @@ def mink_inputs(record: QPRecord, robot: RobotModel, config: ControllerConfig) -
     ]
     if record.image_rows:
         limits += [
-            FieldOfViewLimit(record.views, record.fingertips_px, config.fov_margin_px, config.fov_gain),
-            FingertipSeparationLimit(record.views, record.fingertips_px, config.min_fingertip_separation_ratio,
+            FieldOfViewLimit(record.view, record.fingertips_px, config.fov_margin_px, config.fov_gain),
+            FingertipSeparationLimit(record.view, record.fingertips_px, config.min_fingertip_separation_ratio,
                                      config.fov_gain),
         ]
     frozen = sorted(set(range(robot.nv)) - set(robot.controlled_dofs.tolist()))
