@@ -159,9 +159,9 @@ class PinholeCamera:
 
     def undistort_pixels(self, px: np.ndarray) -> np.ndarray:
         """Map measured (distorted) pixels (N, 2) to ideal pinhole pixels (N, 2)."""
-        px = np.atleast_2d(np.asarray(px, dtype=float))
+        px = np.array(px, dtype=float, ndmin=2)
         if not self.has_distortion:
-            return px.copy()
+            return px
         ideal = cv2.undistortPoints(px.reshape(-1, 1, 2), self.K, self.D, P=self.K)
         return np.asarray(ideal.reshape(-1, 2))
 

@@ -197,6 +197,7 @@ class RobotModel:
             name for name, jid in self._joint_ids.items()
             if int(m.jnt_type[jid]) in _SCALAR_JOINT_TYPES
         )
+        self._qpos_of: dict[tuple[str, ...], np.ndarray] = {}
         self._jacp = np.zeros((3, m.nv))
         self._jacr = np.zeros((3, m.nv))
 
@@ -223,15 +224,20 @@ class RobotModel:
             raise InvalidInputError(
                 f"expected one position per joint name ({len(names)}), got shape {positions.shape}"
             )
-        if not np.all(np.isfinite(positions)):
+        if not np.isfinite(positions).all():
             raise InvalidInputError(f"joint positions must be finite, got {positions.tolist()}")
-        q = self.configuration.q.copy()
-        for name, value in zip(names, positions, strict=True):
-            jid = self._joint_ids.get(name)
-            if jid is None:
-                raise InvalidInputError(f"unknown joint {name!r}: expected names from {list(self.scalar_joints)}")
-            q[self.model.jnt_qposadr[jid]] = value
-        self.configuration.update(q)
+        key = tuple(names)
+        qpos = self._qpos_of.get(key)
+        if qpos is None:  # looked up once per list of names
+            unknown = [name for name in names if name not in self._joint_ids]
+            if unknown:
+                raise InvalidInputError(f"unknown joint {unknown[0]!r}: expected names from {list(self.scalar_joints)}")
+            qpos = self._qpos_of[key] = np.array([self.model.jnt_qposadr[self._joint_ids[n]] for n in names], int)
+        self.data.qpos[qpos] = positions
+        # forward kinematics and what `mj_jac` needs (mink's `Configuration.update` without its
+        # equality-constraint rows, which the controller has no use for)
+        mujoco.mj_kinematics(self.model, self.data)
+        mujoco.mj_comPos(self.model, self.data)
 
     def set_controlled_positions(self, q_controlled: np.ndarray) -> None:
         """Set the controlled joints (command order) and run forward kinematics."""

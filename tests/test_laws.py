@@ -10,7 +10,7 @@ from qpservo.config import AfterConvergence, ControllerConfig, ControlMode
 from qpservo.control.controller import Controller, make_law
 from qpservo.control.features import StereoView, model_stereo_features, pixel_error_norms
 from qpservo.control.laws.law import Frame
-from qpservo.control.laws.limited_ik import active_limits
+from qpservo.control.laws.limited_ik import ImageRows, active_limits
 from qpservo.control.laws.mink_reference import mink_inputs
 from qpservo.control.laws.pbvs import PBVSLaw
 from qpservo.control.laws.pinv import PinvLaw
@@ -111,9 +111,8 @@ def test_active_limits_are_read_from_the_boxes_and_rows_built_this_frame() -> No
     boxes = {"velocity": (np.full(3, -2.0), np.full(3, 2.0)), "acceleration": (np.array([0.0, 0.0, -3.0]),
                                                                                np.array([1.0, 1.0, 1.0]))}
     dq = v * dt
-    touching = ("fov", np.array([[1.0, 0, 0]]), np.array([0.1]))
-    clear = ("separation", np.array([[0, 1.0, 0]]), np.array([0.2]))
-    active = active_limits(v, dq, boxes, (touching, clear), ("j1", "j2", "j3"), dt)
+    rows = ImageRows(np.array(["fov", "separation"]), np.array([[1.0, 0, 0], [0, 1.0, 0]]), np.array([0.1, 0.2]))
+    active = active_limits(v, dq, boxes, rows, ("j1", "j2", "j3"), dt)  # the fov row touches, the other is clear
     assert active == ("velocity:j3", "acceleration:j1", "fov")
 
 

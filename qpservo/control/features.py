@@ -213,17 +213,18 @@ class StereoView:
                 f"points must be in front of the camera (Z > {MIN_DEPTH_M} m), got Z = {Z.ravel().tolist()}"
             )
         xy = P_cam[:, :2] / Z
-        # d(u, v)/dP_cam = [[fx/Z, 0, -fx X/Z^2], [0, fy/Z, -fy Y/Z^2]], per fingertip
-        J_proj = np.zeros((2, 2, 3))
-        J_proj[:, 0, 0], J_proj[:, 1, 1] = mount.focal[0] / Z[:, 0], mount.focal[1] / Z[:, 0]
-        J_proj[:, :, 2] = -(mount.focal * xy) / Z
-        return mount.focal * xy + mount.centre, J_proj @ (R_wc.T @ dP_w), P_cam
+        # d(u, v)/dP_cam = [[fx/Z, 0, -fx X/Z^2], [0, fy/Z, -fy Y/Z^2]]: d(u, v) = f (dXY - xy dZ) / Z
+        dP_cam = R_wc.T @ dP_w
+        J = (mount.focal / Z)[:, :, None] * (dP_cam[:, :2] - xy[:, :, None] * dP_cam[:, 2:])
+        return mount.focal * xy + mount.centre, J, P_cam
 
     def features(self, with_angle: bool) -> tuple[np.ndarray, np.ndarray]:
         """Model features `s` (k,) and their Jacobian `ds/dq` (k, nv)."""
         if self.model is None:
             raise InvalidInputError("StereoView has not been updated at this configuration")
         v = self.model
+        if not with_angle:
+            return centres(v.px).ravel(), centres(v.J).reshape(-1, v.J.shape[-1])
         s = np.concatenate([camera_features(px, with_angle) for px in v.px])
         J = np.vstack([camera_feature_jacobian(px, J, with_angle) for px, J in zip(v.px, v.J, strict=True)])
         return s, J
@@ -238,8 +239,16 @@ def model_stereo_features(
     return view.features(with_angle)
 
 
-def measured_stereo_features(fingertips_px: Sequence[np.ndarray], with_angle: bool) -> np.ndarray:
+def centres(fingertips_px: np.ndarray) -> np.ndarray:
+    """Every camera's centre feature `(a + b) / 2` (`camera_features` without angle) at once:
+    fingertips (c, 2, ...) -> (c, ...), for pixels (c, 2, 2) or their Jacobians (c, 2, 2, nv)."""
+    return np.asarray(0.5 * (fingertips_px[:, 0] + fingertips_px[:, 1]))
+
+
+def measured_stereo_features(fingertips_px: Sequence[np.ndarray] | np.ndarray, with_angle: bool) -> np.ndarray:
     """Measured features `s` (k,) from each camera's two fingertip pixels."""
+    if not with_angle:
+        return centres(np.asarray(fingertips_px)).ravel()
     return np.concatenate([camera_features(px, with_angle) for px in fingertips_px])
 
 

@@ -133,7 +133,8 @@ def separation_rows(
     camera), linearised about `pixels` (as `field_of_view_rows`), `L` and `Z` the model's:
     `d separation = (delta / |delta|)^T (J_a - J_b) dq >= -gain (separation - required)`."""
     P = view.P_cam
-    length_m = np.linalg.norm(P[:, 0] - P[:, 1], axis=1)
+    tips_m = P[:, 0] - P[:, 1]
+    length_m = np.sqrt((tips_m * tips_m).sum(axis=1))
     required = ratio * view.focal_px * length_m / (0.5 * (P[:, 0, 2] + P[:, 1, 2]))
     delta = pixels[:, 0] - pixels[:, 1]
     separation = np.hypot(delta[:, 0], delta[:, 1])

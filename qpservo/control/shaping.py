@@ -29,7 +29,7 @@ Box = tuple[np.ndarray, np.ndarray]
 def brake_velocity(v_prev: np.ndarray, a_max: np.ndarray, dt_s: float) -> np.ndarray:
     """The velocity after one period of braking toward zero at `a_max`."""
     step = a_max * dt_s
-    return np.asarray(np.clip(0.0, v_prev - step, v_prev + step))
+    return np.minimum(np.maximum(0.0, v_prev - step), v_prev + step)
 
 
 def intersect_boxes(boxes: Iterable[Box]) -> Box:
@@ -41,7 +41,7 @@ def intersect_boxes(boxes: Iterable[Box]) -> Box:
 def clip_to_box(v: np.ndarray, box: Box, fallback: np.ndarray) -> np.ndarray:
     """`v` clipped into `box`, and `fallback` where the box is empty (`hi < lo`)."""
     lo, hi = box
-    return np.asarray(np.where(hi < lo, fallback, np.clip(v, lo, np.maximum(lo, hi))))
+    return np.where(hi < lo, fallback, np.minimum(np.maximum(v, lo), hi))
 
 
 def acceleration_command(

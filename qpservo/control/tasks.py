@@ -17,6 +17,8 @@ velocity limits.
 
 from __future__ import annotations
 
+import functools
+
 import mink
 import numpy as np
 
@@ -34,11 +36,14 @@ def step_limited_gain(alpha: float, *norm_and_max_step: tuple[float, float]) -> 
     return gain
 
 
+@functools.lru_cache(maxsize=16)
 def image_task_cost(with_angle: bool, angle_weight_px_per_rad: float, cameras: int = 2) -> np.ndarray:
-    """The image task's weights `W`: 1 per pixel, `angle_weight_px_per_rad` per angle."""
+    """The image task's weights `W`: 1 per pixel, `angle_weight_px_per_rad` per angle (read-only,
+    made once per layout)."""
     cost = np.ones(features_per_camera(with_angle) * cameras)
     if with_angle:
         cost[2::3] = angle_weight_px_per_rad
+    cost.setflags(write=False)
     return cost
 
 
@@ -70,10 +75,10 @@ class StereoImageTask(mink.Task):
                 f"stereo error must be {cost.shape[0]} finite values with one Jacobian row each, "
                 f"got {error.tolist()} and a Jacobian of shape {jacobian.shape}"
             )
-        px_norm = float(np.max(pixel_error_norms(error, with_angle)))
+        px_norm = float(pixel_error_norms(error, with_angle).max())
         limits = [(px_norm, max_step_px)]
         if with_angle:
-            limits.append((float(np.max(np.abs(error[2::3]))), max_step_rad))
+            limits.append((float(np.abs(error[2::3]).max()), max_step_rad))
         super().__init__(cost=cost, gain=step_limited_gain(alpha, *limits), lm_damping=lm_damping)
         self.error = error
         self.jacobian = jacobian

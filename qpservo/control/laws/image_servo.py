@@ -45,7 +45,8 @@ class ImageServo:
         within = bool((pixel_error_norms(error, with_angle) <= frame.tolerance_px).all())
         if with_angle:
             within &= bool((np.abs(error[2::3]) <= math.radians(c.tolerance_angle_deg)).all())
-        weighted = float(np.linalg.norm(self._cost[with_angle] * error))
+        weighted_error = self._cost[with_angle] * error
+        weighted = math.sqrt(weighted_error @ weighted_error)
         code = self.progress.update(within, weighted)
         tracking = code is StatusCode.CONVERGED and c.after_convergence is AfterConvergence.TRACK
         if code is not StatusCode.SERVOING and not tracking:

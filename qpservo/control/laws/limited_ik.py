@@ -29,7 +29,8 @@ from __future__ import annotations
 
 import dataclasses
 import time
-from collections.abc import Mapping, Sequence
+from collections.abc import Mapping
+from dataclasses import dataclass
 
 import mink
 import numpy as np
@@ -49,15 +50,23 @@ ACTIVE_TOL = 1e-6
 GLOBAL_DAMPING = 1e-9
 """mink's `damping` argument: on the whole diagonal."""
 
-ImageRows = tuple[str, np.ndarray, np.ndarray]
-"""(limit name, G, h) of one image limit's rows on the controlled joints' `dq`."""
+IMAGE_LIMITS = ("fov", "separation")
+
+
+@dataclass(frozen=True)
+class ImageRows:
+    """The image limits' rows `G dq <= h` on the controlled joints' `dq`, each row's limit name."""
+
+    names: np.ndarray
+    G: np.ndarray
+    h: np.ndarray
 
 
 def active_limits(
     v: np.ndarray,
     dq: np.ndarray,
     boxes: Mapping[str, Box],
-    rows: Sequence[ImageRows],
+    rows: ImageRows,
     joint_names: tuple[str, ...],
     dt_s: float,
     tol: float = ACTIVE_TOL,
@@ -66,10 +75,11 @@ def active_limits(
     active: list[str] = []
     for label, (lo, hi) in boxes.items():
         hit = (v <= lo + tol) | (v >= hi - tol)
-        active += [f"{label}:{joint_names[i]}" for i in np.flatnonzero(hit)]
-    for name, G, h in rows:
-        if len(h) and (G @ dq >= h - tol * dt_s).any():
-            active.append(name)
+        if hit.any():
+            active += [f"{label}:{joint_names[i]}" for i in np.flatnonzero(hit)]
+    if len(rows.h):
+        touching = set(rows.names[rows.G @ dq >= rows.h - tol * dt_s])
+        active += [name for name in IMAGE_LIMITS if name in touching]
     return tuple(active)
 
 
@@ -90,6 +100,7 @@ class LimitedIK:
         self._diagonal = config.posture_cost**2 + config.damping_cost**2 + GLOBAL_DAMPING
         self._posture_weight = config.posture_gain * config.posture_cost**2
         self._posture_q: np.ndarray | None = None
+        self._row_names: dict[int, np.ndarray] = {}
 
     def reset(self) -> None:
         """A new target: the posture task keeps the configuration of its first frame."""
@@ -125,7 +136,7 @@ class LimitedIK:
 
     def _compile(
         self, task: mink.Task, frame: Frame, view: ModelView, q: np.ndarray, posture_q: np.ndarray
-    ) -> tuple[BoxQP, list[ImageRows]]:
+    ) -> tuple[BoxQP, ImageRows]:
         """This frame's `BoxQP` (module docstring) and its image rows by limit."""
         c, conf, dt = self.config, self.robot.configuration, frame.dt_s
         WJ = task.cost[:, None] * task.compute_jacobian(conf)[:, self.dofs]
@@ -135,14 +146,12 @@ class LimitedIK:
         g = r @ WJ + self._posture_weight * (q[self.qpos] - posture_q[self.qpos])
         lb, ub = frame.box[0] * dt, frame.box[1] * dt
         pixels = frame.fingertips_px
-        built = (
-            ("fov", *field_of_view_rows(view, pixels, c.fov_margin_px, c.fov_gain, self.dofs)),
-            ("separation", *separation_rows(view, pixels, c.min_fingertip_separation_ratio, c.fov_gain, self.dofs)),
-        )
-        rows = []
-        for name, G, h in built:
-            keep = reachable_rows(G, h, lb, ub, ACTIVE_TOL * dt)
-            rows.append((name, G[keep], h[keep]))
-        G = np.vstack([G for _, G, _ in rows])
-        h = np.concatenate([h for _, _, h in rows])
-        return BoxQP(H, g, lb, ub, G, h), rows
+        G_fov, h_fov = field_of_view_rows(view, pixels, c.fov_margin_px, c.fov_gain, self.dofs)
+        G_sep, h_sep = separation_rows(view, pixels, c.min_fingertip_separation_ratio, c.fov_gain, self.dofs)
+        G, h = np.concatenate([G_fov, G_sep]), np.concatenate([h_fov, h_sep])
+        names = self._row_names.get(len(h))
+        if names is None:
+            names = self._row_names[len(h)] = np.array(["fov"] * len(h_fov) + ["separation"] * len(h_sep))
+        keep = reachable_rows(G, h, lb, ub, ACTIVE_TOL * dt)
+        G, h = G[keep], h[keep]
+        return BoxQP(H, g, lb, ub, G, h), ImageRows(names[keep], G, h)
