@@ -24,6 +24,14 @@ def skew(w: np.ndarray) -> np.ndarray:
     return np.array([[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]])
 
 
+def skew_stack(w: np.ndarray) -> np.ndarray:
+    """Cross-product matrices (n, 3, 3) of vectors (n, 3): `skew_stack(w)[i] == skew(w[i])`."""
+    S = np.zeros((len(w), 3, 3))
+    S[:, 0, 1], S[:, 0, 2], S[:, 1, 2] = -w[:, 2], w[:, 1], -w[:, 0]
+    S[:, 1, 0], S[:, 2, 0], S[:, 2, 1] = w[:, 2], -w[:, 1], w[:, 0]
+    return S
+
+
 def line_angle(d_u: float, d_v: float) -> float:
     """Angle [rad] in [-pi/2, pi/2) of the image line along `(d_u, d_v)` [px]; an `atan2`
     already in range is returned unchanged (no rounding from a modulo)."""

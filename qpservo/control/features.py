@@ -33,7 +33,7 @@ import numpy as np
 
 from qpservo.camera import MIN_DEPTH_M, PinholeCamera
 from qpservo.errors import DegenerateFeatureError, InvalidCameraError, InvalidInputError
-from qpservo.geometry import line_angle, skew, wrap_line_angle
+from qpservo.geometry import line_angle, skew_stack, wrap_line_angle
 from qpservo.robot import WORLD_FRAME, RobotModel
 
 MIN_FINGERTIP_SEPARATION_PX = 1.0
@@ -129,8 +129,6 @@ class _Mount:
             self.body = int(robot.model.site_bodyid[idx]) if kind == "site" else idx
         self.R_parent_cam = camera.T_parent_cam[:3, :3].copy()
         self.p_parent_cam = camera.T_parent_cam[:3, 3].copy()
-        self.focal = np.array([camera.fx, camera.fy])
-        self.centre = np.array([camera.cx, camera.cy])
 
 
 @dataclass(frozen=True)
@@ -163,9 +161,18 @@ class StereoView:
         self._site_bodies = [int(m.site_bodyid[s]) for s in self._sites]
         self._mounts = [_Mount(robot, camera) for camera in self.cameras]
         self._J_tips = np.zeros((2, 3, m.nv))
-        self._J_mount = np.zeros((2, 3, m.nv))  # linear, angular of the mount point
+        self._J_mount = np.zeros((2, 3, m.nv))  # linear, angular of a mount body's origin
+        self._mount_bodies = sorted({mount.body for mount in self._mounts if mount.frame is not None})
         self._image_size = np.array([[c.width, c.height] for c in self.cameras], dtype=float)
         self._focal_px = np.array([0.5 * (c.fx + c.fy) for c in self.cameras])
+        self._focal = np.array([[c.fx, c.fy] for c in self.cameras])
+        self._centre = np.array([[c.cx, c.cy] for c in self.cameras])
+        # cameras fixed in the world: their poses, and the fingertip Jacobians (kept arrays) as they are
+        self._fixed = None if any(mount.frame is not None for mount in self._mounts) else (
+            np.array([mount.p_parent_cam for mount in self._mounts]),
+            np.array([mount.R_parent_cam for mount in self._mounts]),
+            self._J_tips[None],
+        )
 
     @property
     def views(self) -> tuple[CameraView, ...]:
@@ -185,38 +192,44 @@ class StereoView:
         P_w = d.site_xpos[self._sites]
         for k in range(2):
             mujoco.mj_jac(m, d, self._J_tips[k], None, P_w[k], self._site_bodies[k])
-        c = len(self.cameras)
-        px, J, P_cam = np.empty((c, 2, 2)), np.empty((c, 2, 2, m.nv)), np.empty((c, 2, 3))
-        for i, mount in enumerate(self._mounts):
-            px[i], J[i], P_cam[i] = self._camera_view(mount, P_w)
-        self.model = ModelView(px, J, P_cam, self._image_size, self._focal_px)
-
-    def _camera_view(self, mount: _Mount, P_w: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Pixels, pixel Jacobians and optical points of the fingertips (module docstring)."""
-        d = self.robot.data
-        if mount.frame is None:
-            p_wc, R_wc = mount.p_parent_cam, mount.R_parent_cam
-            dP_w = self._J_tips  # the camera does not move
-        else:
-            kind, idx = mount.frame
-            p_wf, R_wf = (d.site_xpos[idx], d.site_xmat[idx]) if kind == "site" else (d.xpos[idx], d.xmat[idx])
-            R_wf = R_wf.reshape(3, 3)
-            p_wc, R_wc = p_wf + R_wf @ mount.p_parent_cam, R_wf @ mount.R_parent_cam
-            J_lin, J_ang = self._J_mount
-            mujoco.mj_jac(self.robot.model, d, J_lin, J_ang, p_wc, mount.body)
-            dP_w = np.stack([J_tip - J_lin + skew(P - p_wc) @ J_ang for J_tip, P in
-                             zip(self._J_tips, P_w, strict=True)])
-        P_cam = (P_w - p_wc) @ R_wc
-        Z = P_cam[:, 2:]
+        p_wc, R_wc, dP_w = self._camera_poses(P_w)
+        P_cam = (P_w[None] - p_wc[:, None]) @ R_wc  # (c, 2, 3): R_wc^T (P - p_c) per camera
+        Z = P_cam[..., 2:]
         if not (Z > MIN_DEPTH_M).all():
             raise InvalidCameraError(
                 f"points must be in front of the camera (Z > {MIN_DEPTH_M} m), got Z = {Z.ravel().tolist()}"
             )
-        xy = P_cam[:, :2] / Z
+        xy = P_cam[..., :2] / Z
         # d(u, v)/dP_cam = [[fx/Z, 0, -fx X/Z^2], [0, fy/Z, -fy Y/Z^2]]: d(u, v) = f (dXY - xy dZ) / Z
-        dP_cam = R_wc.T @ dP_w
-        J = (mount.focal / Z)[:, :, None] * (dP_cam[:, :2] - xy[:, :, None] * dP_cam[:, 2:])
-        return mount.focal * xy + mount.centre, J, P_cam
+        dP_cam = np.swapaxes(R_wc, 1, 2)[:, None] @ dP_w
+        J = (self._focal[:, None] / Z)[..., None] * (dP_cam[:, :, :2] - xy[..., None] * dP_cam[:, :, 2:])
+        px = self._focal[:, None] * xy + self._centre[:, None]
+        self.model = ModelView(px, J, P_cam, self._image_size, self._focal_px)
+
+    def _camera_poses(self, P_w: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Each camera's optical frame in the world (c, 3), (c, 3, 3), and the fingertips'
+        velocities relative to it, `dP/dq` (c, 2, 3, nv) (module docstring). The relative
+        velocity is the same for every point of a mount body: with `o` its origin,
+        `J_c,lin = J_o,lin - [p_c - o]_x J_ang`, so `J_P - J_c,lin + [P - p_c]_x J_ang =
+        J_P - J_o,lin + [P - o]_x J_ang`, one `mj_jac` per body."""
+        if self._fixed is not None:
+            return self._fixed
+        d, c = self.robot.data, len(self.cameras)
+        p_wc, R_wc = np.empty((c, 3)), np.empty((c, 3, 3))
+        relative = {-1: self._J_tips}  # by mount body (-1: the world)
+        J_lin, J_ang = self._J_mount
+        for body in self._mount_bodies:
+            mujoco.mj_jac(self.robot.model, d, J_lin, J_ang, d.xpos[body], body)
+            relative[body] = self._J_tips - J_lin + skew_stack(P_w - d.xpos[body]) @ J_ang
+        for i, mount in enumerate(self._mounts):
+            if mount.frame is None:
+                p_wc[i], R_wc[i] = mount.p_parent_cam, mount.R_parent_cam
+                continue
+            kind, idx = mount.frame
+            p_wf, R_wf = (d.site_xpos[idx], d.site_xmat[idx]) if kind == "site" else (d.xpos[idx], d.xmat[idx])
+            R_wf = R_wf.reshape(3, 3)
+            p_wc[i], R_wc[i] = p_wf + R_wf @ mount.p_parent_cam, R_wf @ mount.R_parent_cam
+        return p_wc, R_wc, np.stack([relative[mount.body] for mount in self._mounts])
 
     def features(self, with_angle: bool) -> tuple[np.ndarray, np.ndarray]:
         """Model features `s` (k,) and their Jacobian `ds/dq` (k, nv)."""

@@ -9,8 +9,9 @@ workspace per shape and update it in place:
   frame updates `Px` (all of it: the Hessian changes with the Jacobian), only the `G`
   entries of `Ax` (the identity is constant), `q`, `l`, `u`, and warm starts from the
   last solution. Iterations and time are bounded (`OSQP_MAX_ITER`, `OSQP_TIME_LIMIT_S`);
-  no polishing (measured: on the recorded Panda run it costs ~10 us a frame and changes
-  the step by less than the tolerance).
+  no polishing (measured on the recorded Panda run, `eps` 1e-5: polishing takes the
+  solve from 13.4 to 17.6 us p50 and the largest difference from DAQP's exact solution
+  from 2.4e-4 to 5e-7 rad/s; the command is clipped to the joint box either way).
 * `daqp` (`DenseDAQP`): DAQP's dense active-set solver, one `daqp.Model` per shape,
   warm started from the last working set (its `update` keeps it).
 * `proxsuite` (`DenseProxQP`): proxsuite's dense ProxQP with native box constraints,
