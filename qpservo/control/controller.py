@@ -134,7 +134,8 @@ class Controller:
         if self.law.bounded or result.code is not StatusCode.SERVOING:
             v = clip_to_box(v, box, brake_velocity(v_prev, a_max, self.dt_s))
         names = self.robot.spec.controlled_joints
-        conflicts = tuple(f"limit_conflict:{names[i]}" for i in np.flatnonzero(box[1] < box[0]))
+        empty = box[1] < box[0]
+        conflicts = tuple(f"limit_conflict:{names[i]}" for i in np.flatnonzero(empty)) if empty.any() else ()
         self._v_prev = v
         self.last_qp = result.qp
         a = acceleration_command(v, v_prev, self.dt_s, a_max, self.config.velocity_feedback_1_s, qdot_measured)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -71,13 +72,22 @@ class Observation:
                 f"joint state needs one position and one velocity per name ({len(names)}), "
                 f"got {q.shape} and {qdot.shape}"
             )
-        missing = [j for j in controlled_joints if j not in names]
-        if missing:
+        index = _indices(tuple(names), tuple(controlled_joints))
+        if index is None:
+            missing = [j for j in controlled_joints if j not in names]
             raise InvalidInputError(f"joint state lacks controlled joints {missing}")
         if not (np.isfinite(q).all() and np.isfinite(qdot).all()):
             raise InvalidInputError("joint positions and velocities must be finite")
-        index = {n: i for i, n in enumerate(names)}
-        return q, np.array([qdot[index[j]] for j in controlled_joints])
+        return q, qdot[index]
+
+
+@functools.lru_cache(maxsize=64)
+def _indices(names: tuple[str, ...], joints: tuple[str, ...]) -> np.ndarray | None:
+    """Where each of `joints` is in `names` (None: one is missing), found once per pair of lists."""
+    if not set(joints) <= set(names):
+        return None
+    index = {n: i for i, n in enumerate(names)}
+    return np.array([index[j] for j in joints], dtype=int)
 
 
 @dataclass(frozen=True)

@@ -45,9 +45,11 @@ DENSE_PROXQP = "proxsuite"
 QPSOLVERS_PREFIX = "qpsolvers-"
 """`qpsolvers-osqp`: a backend through qpsolvers' per-call path (for comparison)."""
 OSQP_MAX_ITER = 4000
-OSQP_TIME_LIMIT_S = 0.02
-"""Bounds on one OSQP solve: it takes tens of iterations on ~7 variables; the time limit (wall
-clock, so a preempted process can hit it) keeps a solve well inside a 33 ms camera period."""
+OSQP_TIME_LIMIT_S = 0.1
+"""Bounds on one OSQP solve. The iterations bound the work (it takes tens on ~7 variables;
+4000 are ~1-2 ms here); the time limit is wall clock, a backstop set well above what a
+preempted solve takes on a loaded machine (at 5 and 20 ms, load 8-13 on 2 cores cut solves
+short and changed results)."""
 
 
 class Backend(Protocol):

@@ -109,12 +109,12 @@ class LimitedIK:
     def solve(self, task: mink.Task, frame: Frame, code: StatusCode = StatusCode.SERVOING) -> LawResult:
         """The joint velocity of this frame's QP around `task`, its code, time and active limits."""
         t0 = time.perf_counter()
-        q = self.robot.configuration.q
+        q = self.robot.configuration.q  # a copy
         if self._posture_q is None:
             self._posture_q = q.copy()
         view = frame.view.model
         assert view is not None, "the controller updates the view before the law runs"
-        record = QPRecord(task, q.copy(), self._posture_q, frame.v_prev, frame.dt_s, view, frame.fingertips_px,
+        record = QPRecord(task, q, self._posture_q, frame.v_prev, frame.dt_s, view, frame.fingertips_px,
                           image_rows=True)
         lo, hi = frame.box
         if (hi < lo).any():  # a joint box is empty: no step keeps every limit
