@@ -64,7 +64,10 @@ class ControllerConfig:
         mode: `qp` (the constrained QP), `pinv` (the paper's law, Eq. 8, no limits), or
             `pbvs` (baseline: triangulate the target with the calibration, servo the
             model's TCP to it under the same limits; points only).
-        solver: a qpsolvers backend name (`osqp`, `daqp`, `proxqp`, ...).
+        solver: the QP backend (`qpservo.control.qp_backends`): `osqp` (persistent OSQP,
+            the default), `daqp` or `proxsuite` (dense, warm started), any other installed
+            qpsolvers backend by name (`proxqp`, ...) or as `qpsolvers-<name>`; another
+            name is refused when the controller is built, with the list of valid ones.
         solver_eps: absolute and relative tolerance passed to the solver.
         control_period_s: time each command is applied for (the camera frame period).
         alpha: fraction of the image error corrected per period (mink task gain).

@@ -2,10 +2,11 @@
 
 Each frame the controller
 
-1. sets the model to the measured joint positions and builds this frame's joint limits
-   (velocity, acceleration around the previous command, braking position);
+1. sets the model to the measured joint positions and builds this frame's joint boxes
+   (velocity, acceleration around the previous command, braking position) and their
+   intersection, the one box the QP is bounded by and the command clipped to;
 2. measures the stereo error `e = s - s*` from the fingertip pixels (undistorted) and
-   computes the model's view of the fingertips;
+   computes the model's view of the fingertips (once: the task and the image limits share it);
 3. hands both to its control law (`qpservo.control.laws`, chosen by `ControlMode`): the
    limited QP (`qp`), the paper's Eq. 8 (`pinv`) or the position-based baseline (`pbvs`);
 4. shapes the law's velocity into the command (`qpservo.control.shaping`): braking when the law
