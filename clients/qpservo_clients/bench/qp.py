@@ -12,11 +12,12 @@ of contestants per frame (interleaved, so load drifts hit them alike):
   (the solver alone);
 * per peer (`bench.peers`), the same frame's QP solved by that library: `step_us`.
 
-Figures are p50 and p99 over the frames; `ratio` is the fastest peer's p50 over the
-`osqp` step p50; `agree_rad_s` the largest difference between a peer's command and that
-of a `daqp` controller stepped on the frame first, whose `last_qp` the peers solve (the
-same QP: it should be at solver tolerance); `load_average` the machine's 1-minute load
-average before and after (the machine is shared).
+Figures are p50 and p99 over the frames; `ratio` is the fastest peer's step p50 over each
+solver's step p50, `ratio_qp` over its build + solve p50 (what the peers' step does);
+`agree_rad_s` the largest difference between a peer's command and that of a `daqp`
+controller stepped on the frame first, whose `last_qp` the peers solve (the same QP: it
+should be at solver tolerance); `load_average` the machine's 1-minute load average before
+and after (the machine is shared).
 """
 
 from __future__ import annotations
@@ -116,6 +117,8 @@ def bench_robot(recording: Recording, seed: int = 0) -> dict[str, Any]:
     figures["peers"] = {p: {"step_us": summarize(peer_s[p], 1e6), "agree_rad_s": disagree[p]} for p in PEERS}
     fastest = min(figures["peers"][p]["step_us"]["p50"] for p in PEERS)
     figures["ratio"] = {s: fastest / figures[s]["step_us"]["p50"] for s in SOLVERS}
+    figures["ratio_qp"] = {s: fastest / (figures[s]["build_us"]["p50"] + figures[s]["solve_us"]["p50"])
+                           for s in SOLVERS}
     figures["frames"] = len(recording.observations)
     return figures
 
