@@ -197,6 +197,7 @@ class RobotModel:
             name for name, jid in self._joint_ids.items()
             if int(m.jnt_type[jid]) in _SCALAR_JOINT_TYPES
         )
+        self._qpos_of: dict[tuple[str, ...], np.ndarray] = {}
         self._jacp = np.zeros((3, m.nv))
         self._jacr = np.zeros((3, m.nv))
 
@@ -223,15 +224,20 @@ class RobotModel:
             raise InvalidInputError(
                 f"expected one position per joint name ({len(names)}), got shape {positions.shape}"
             )
-        if not np.all(np.isfinite(positions)):
+        if not np.isfinite(positions).all():
             raise InvalidInputError(f"joint positions must be finite, got {positions.tolist()}")
-        q = self.configuration.q.copy()
-        for name, value in zip(names, positions, strict=True):
-            jid = self._joint_ids.get(name)
-            if jid is None:
-                raise InvalidInputError(f"unknown joint {name!r}: expected names from {list(self.scalar_joints)}")
-            q[self.model.jnt_qposadr[jid]] = value
-        self.configuration.update(q)
+        key = tuple(names)
+        qpos = self._qpos_of.get(key)
+        if qpos is None:  # looked up once per list of names
+            unknown = [name for name in names if name not in self._joint_ids]
+            if unknown:
+                raise InvalidInputError(f"unknown joint {unknown[0]!r}: expected names from {list(self.scalar_joints)}")
+            qpos = self._qpos_of[key] = np.array([self.model.jnt_qposadr[self._joint_ids[n]] for n in names], int)
+        self.data.qpos[qpos] = positions
+        # forward kinematics and what `mj_jac` needs (mink's `Configuration.update` without its
+        # equality-constraint rows, which the controller has no use for)
+        mujoco.mj_kinematics(self.model, self.data)
+        mujoco.mj_comPos(self.model, self.data)
 
     def set_controlled_positions(self, q_controlled: np.ndarray) -> None:
         """Set the controlled joints (command order) and run forward kinematics."""
@@ -241,7 +247,7 @@ class RobotModel:
         """World position (3,) and rotation (3, 3) of `world`, a site or a body."""
         if frame == WORLD_FRAME:
             return np.zeros(3), np.eye(3)
-        kind, idx = self._frame(frame)
+        kind, idx = self.frame_id(frame)
         if kind == "site":
             return self.data.site_xpos[idx].copy(), self.data.site_xmat[idx].reshape(3, 3).copy()
         return self.data.xpos[idx].copy(), self.data.xmat[idx].reshape(3, 3).copy()
@@ -254,12 +260,13 @@ class RobotModel:
         """World-frame Jacobians (3, nv) of a point fixed to `frame`: linear and angular."""
         if frame == WORLD_FRAME:
             return np.zeros((3, self.nv)), np.zeros((3, self.nv))
-        kind, idx = self._frame(frame)
+        kind, idx = self.frame_id(frame)
         body = int(self.model.site_bodyid[idx]) if kind == "site" else idx
         mujoco.mj_jac(self.model, self.data, self._jacp, self._jacr, np.asarray(point_world, float), body)
         return self._jacp.copy(), self._jacr.copy()
 
-    def _frame(self, frame: str) -> tuple[str, int]:
+    def frame_id(self, frame: str) -> tuple[str, int]:
+        """(`site` or `body`, its MuJoCo id) of a frame name (not `world`)."""
         sid = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_SITE, frame)
         if sid >= 0:
             return "site", sid

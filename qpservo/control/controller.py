@@ -2,11 +2,13 @@
 
 Each frame the controller
 
-1. sets the model to the measured joint positions and builds this frame's joint limits
-   (velocity, acceleration around the previous command, braking position);
+1. sets the model to the measured joint positions and builds this frame's joint boxes
+   (velocity, acceleration around the previous command, braking position) and their
+   intersection, the one box the QP is bounded by and the command clipped to;
 2. measures the stereo error `e = s - s*` from the fingertip pixels (undistorted) and
-   computes the model's view of the fingertips; a target's angle is servoed only while
-   it is defined (`StereoView.angle_defined`), else the points alone (ANGLE_DROPPED);
+   computes the model's view of the fingertips (once: the task and the image limits share
+   it); a target's angle is servoed only while it is defined (`StereoView.angle_defined`),
+   else the points alone (ANGLE_DROPPED);
 3. hands both to its control law (`qpservo.control.laws`, chosen by `ControlMode`): the
    limited QP (`qp`), the paper's Eq. 8 (`pinv`) or the position-based baseline (`pbvs`);
 4. shapes the law's velocity into the command (`qpservo.control.shaping`): braking when the law
@@ -26,7 +28,6 @@ from __future__ import annotations
 import dataclasses
 import math
 
-import mink
 import numpy as np
 
 from qpservo.camera import PinholeCamera
@@ -40,11 +41,11 @@ from qpservo.control.features import (
     point_rows,
     stereo_error,
 )
-from qpservo.control.laws.law import ControlLaw, Frame, LawResult, QPInputs
+from qpservo.control.laws.law import ControlLaw, Frame, LawResult, QPRecord
 from qpservo.control.laws.pbvs import PBVSLaw
 from qpservo.control.laws.pinv import PinvLaw
 from qpservo.control.laws.qp import QPLaw
-from qpservo.control.limits import AccelerationLimit, PositionLimit
+from qpservo.control.limits import PositionLimit, acceleration_bounds
 from qpservo.control.shaping import Box, acceleration_command, brake_velocity, clip_to_box, intersect_boxes
 from qpservo.control.status import StatusCode
 from qpservo.errors import InvalidCameraError, InvalidInputError
@@ -86,7 +87,8 @@ class Controller:
 
     Attributes:
         law: the control law of `config.mode`.
-        last_qp: what the last frame's QP was built from (None when it built none).
+        last_qp: what the last frame's QP was built from (None when it built none);
+            `laws.mink_reference.mink_inputs` states it with mink.
     """
 
     def __init__(
@@ -100,13 +102,12 @@ class Controller:
         self.config = config or ControllerConfig()
         self.dt_s = self.config.control_period_s
         self.law: ControlLaw = make_law(self.config.mode, robot, cameras, self.config)
-        self.velocity_limit = mink.VelocityLimit(
-            robot.model, dict(zip(robot.spec.controlled_joints, robot.spec.velocity_limits_rad_s, strict=True))
-        )
         self.position_limit = PositionLimit(robot, self.config.position_margin_rad)
+        v_max = robot.spec.velocity_limits_rad_s
+        self._velocity_box: Box = (-v_max, v_max)
         self.view = StereoView(robot, cameras)
         self.target: StereoTarget | None = None
-        self.last_qp: QPInputs | None = None
+        self.last_qp: QPRecord | None = None
         self._target_s: np.ndarray | None = None
         self._v_prev: np.ndarray | None = None
         self._initial_error_norm_px = math.nan
@@ -152,14 +153,15 @@ class Controller:
         q, qdot_measured = observation.joint_state(self.robot.spec.controlled_joints)
         self.robot.set_joint_positions(observation.joint_names, q)
         v_prev = self._v_prev if self._v_prev is not None else qdot_measured
-        joint_limits, boxes = self.joint_limits(v_prev, dt)
-        result, error, with_angle = self._decide(observation, v_prev, joint_limits, boxes, dt)
+        boxes = self.joint_boxes(v_prev, dt)
+        box = intersect_boxes(boxes.values())
+        result, error, with_angle = self._decide(observation, v_prev, boxes, box, dt)
         a_max = self.robot.spec.acceleration_limits_rad_s2
         v = result.velocity_rad_s if result.velocity_rad_s is not None else brake_velocity(v_prev, a_max, dt)
-        box = intersect_boxes(boxes.values())
         v = clip_to_box(v, box, brake_velocity(v_prev, a_max, dt))
         names = self.robot.spec.controlled_joints
-        conflicts = tuple(f"limit_conflict:{names[i]}" for i in np.flatnonzero(box[1] < box[0]))
+        empty = box[1] < box[0]
+        conflicts = tuple(f"limit_conflict:{names[i]}" for i in np.flatnonzero(empty)) if empty.any() else ()
         self._v_prev = v
         self.last_qp = result.qp
         a = acceleration_command(v, v_prev, dt, a_max, self.config.velocity_feedback_1_s, qdot_measured)
@@ -172,16 +174,12 @@ class Controller:
             solve_us=result.solve_us,
             solver=self.law.solver,
             active_limits=result.active_limits + conflicts,
+            build_us=result.build_us,
         )
         return Command(self.robot.spec.controlled_joints, v, a), status
 
     def _decide(
-        self,
-        observation: Observation,
-        v_prev: np.ndarray,
-        joint_limits: tuple[mink.Limit, ...],
-        boxes: dict[str, Box],
-        dt_s: float,
+        self, observation: Observation, v_prev: np.ndarray, boxes: dict[str, Box], box: Box, dt_s: float
     ) -> tuple[LawResult, np.ndarray, bool]:
         """The law's result for this frame, the measured error (empty when not measured) and
         whether it has the angle rows."""
@@ -209,29 +207,24 @@ class Controller:
         if math.isnan(self._initial_error_norm_px):
             self._initial_error_norm_px = float(np.linalg.norm(pixel_error_norms(error, with_angle)))
         dropped = target.with_angle and not with_angle
-        frame = Frame(
-            error, with_angle, target.tolerance_px, target_s, self.view, v_prev, joint_limits, boxes, dt_s, dropped
-        )
+        frame = Frame(error, with_angle, target.tolerance_px, target_s, self.view, np.array(measured), v_prev,
+                      boxes, box, dt_s, dropped)
         result = self.law.command(frame)
         if dropped and result.code is StatusCode.SERVOING:
             result = dataclasses.replace(result, code=StatusCode.ANGLE_DROPPED)
         return result, error, with_angle
 
-    def joint_limits(
-        self, v_prev: np.ndarray, dt_s: float | None = None
-    ) -> tuple[tuple[mink.Limit, ...], dict[str, Box]]:
-        """This frame's joint limits (velocity, acceleration around `v_prev`, braking position)
-        and their velocity boxes by name [rad/s], at the model's configuration, for a
-        period of `dt_s` (default `control_period_s`)."""
+    def joint_boxes(self, v_prev: np.ndarray, dt_s: float | None = None) -> dict[str, Box]:
+        """This frame's joint velocity boxes by name [rad/s]: velocity, acceleration around
+        `v_prev`, braking position at the model's configuration, for a period of `dt_s`
+        (default `control_period_s`)."""
         dt = self.dt_s if dt_s is None else dt_s
-        acceleration = AccelerationLimit(self.robot, v_prev)
-        v_max, configuration = self.robot.spec.velocity_limits_rad_s, self.robot.configuration
-        boxes = {
-            "velocity": (-v_max, v_max),
-            "acceleration": acceleration.velocity_bounds(configuration, dt),
+        configuration = self.robot.configuration
+        return {
+            "velocity": self._velocity_box,
+            "acceleration": acceleration_bounds(v_prev, self.robot.spec.acceleration_limits_rad_s2, dt),
             "position": self.position_limit.velocity_bounds(configuration, dt),
         }
-        return (self.velocity_limit, acceleration, self.position_limit), boxes
 
     # ---------------------------------------------------------------- commands
     def brake(self, dt_s: float | None = None) -> Command:

@@ -33,12 +33,13 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass
 
+import mujoco
 import numpy as np
 
-from qpservo.camera import PinholeCamera
-from qpservo.errors import DegenerateFeatureError, InvalidInputError
-from qpservo.geometry import line_angle, skew, wrap_line_angle
-from qpservo.robot import RobotModel
+from qpservo.camera import MIN_DEPTH_M, PinholeCamera
+from qpservo.errors import DegenerateFeatureError, InvalidCameraError, InvalidInputError
+from qpservo.geometry import line_angle, skew_stack, wrap_line_angle
+from qpservo.robot import WORLD_FRAME, RobotModel
 
 MIN_FINGERTIP_SEPARATION_PX = 1.0
 """Below this image distance between the fingertips the angle is undefined."""
@@ -62,7 +63,7 @@ def check_fingertips(fingertips_px: np.ndarray) -> np.ndarray:
     px = np.asarray(fingertips_px, dtype=float)
     if px.shape != (2, 2):
         raise InvalidInputError(f"fingertip pixels must have shape (2, 2), got {px.shape}")
-    if not np.all(np.isfinite(px)):
+    if not np.isfinite(px).all():
         raise InvalidInputError(f"fingertip pixels must be finite, got {px.tolist()}")
     return px
 
@@ -115,25 +116,9 @@ def camera_pose_world(robot: RobotModel, camera: PinholeCamera) -> tuple[np.ndar
 
 def project_fingertips(robot: RobotModel, camera: PinholeCamera) -> tuple[np.ndarray, np.ndarray]:
     """Model pixels (2, 2) of the fingertip sites and their Jacobians d(u, v)/dq (2, 2, nv)."""
-    px, J, _ = _fingertips_in_camera(robot, camera)
-    return px, J
-
-
-def _fingertips_in_camera(robot: RobotModel, camera: PinholeCamera) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Pixels (2, 2), pixel Jacobians (2, 2, nv) and optical-frame points (2, 3) of the fingertips."""
-    p_wc, R_wc = camera_pose_world(robot, camera)
-    J_cam_lin, J_cam_ang = robot.point_jacobian(camera.parent_frame, p_wc)
-    px = np.empty((2, 2))
-    J = np.empty((2, 2, robot.nv))
-    P_cam = np.empty((2, 3))
-    for k, site in enumerate(robot.spec.fingertip_sites):
-        P_w = robot.site_position(site)
-        J_P, _ = robot.point_jacobian(site, P_w)
-        P_cam[k] = R_wc.T @ (P_w - p_wc)
-        dPc_dq = R_wc.T @ (J_P - J_cam_lin + skew(P_w - p_wc) @ J_cam_ang)
-        px[k] = camera.project(P_cam[k])
-        J[k] = camera.projection_jacobian(P_cam[k]) @ dPc_dq
-    return px, J, P_cam
+    view = StereoView(robot, (camera,))
+    view.update()
+    return view.views[0].px, view.views[0].J
 
 
 @dataclass(frozen=True)
@@ -158,18 +143,119 @@ class CameraView:
         return float(np.linalg.norm(fingertips_px[0] - fingertips_px[1])) >= required
 
 
+class _Mount:
+    """Where a camera's optical frame sits: the parent's (kind, id) and `T_parent_cam` split,
+    looked up once (None: the world)."""
+
+    def __init__(self, robot: RobotModel, camera: PinholeCamera) -> None:
+        self.frame = None if camera.parent_frame == WORLD_FRAME else robot.frame_id(camera.parent_frame)
+        self.body = -1
+        if self.frame is not None:
+            kind, idx = self.frame
+            self.body = int(robot.model.site_bodyid[idx]) if kind == "site" else idx
+        self.R_parent_cam = camera.T_parent_cam[:3, :3].copy()
+        self.p_parent_cam = camera.T_parent_cam[:3, 3].copy()
+
+
+@dataclass(frozen=True)
+class ModelView:
+    """The model's fingertips in every camera, stacked: pixels `px` (c, 2, 2), pixel Jacobians
+    `J` (c, 2, 2, nv), optical-frame points `P_cam` (c, 2, 3); the cameras' `image_size`
+    (c, 2) and mean focal lengths `focal_px` (c,) [px]."""
+
+    px: np.ndarray
+    J: np.ndarray
+    P_cam: np.ndarray
+    image_size: np.ndarray
+    focal_px: np.ndarray
+
+
 class StereoView:
     """The model's fingertips in every camera at the robot's configuration, computed once
-    per control period (`update`) and shared by the image task and the image limits."""
+    per control period (`update`) and shared by the image task and the image limits.
+
+    Site and body ids are looked up once; the fingertip Jacobians (shared by the cameras)
+    and each moving camera's mount Jacobian are written by `mujoco.mj_jac` into arrays
+    kept from frame to frame. Each update makes a new `model` (earlier ones stay valid)."""
 
     def __init__(self, robot: RobotModel, cameras: Sequence[PinholeCamera]) -> None:
         self.robot = robot
         self.cameras = tuple(cameras)
-        self.views: tuple[CameraView, ...] = ()
+        self.model: ModelView | None = None
+        m = robot.model
+        self._sites = np.array([robot.frame_id(site)[1] for site in robot.spec.fingertip_sites])
+        self._site_bodies = [int(m.site_bodyid[s]) for s in self._sites]
+        self._mounts = [_Mount(robot, camera) for camera in self.cameras]
+        self._J_tips = np.zeros((2, 3, m.nv))
+        self._J_mount = np.zeros((2, 3, m.nv))  # linear, angular of a mount body's origin
+        self._mount_bodies = sorted({mount.body for mount in self._mounts if mount.frame is not None})
+        self._image_size = np.array([[c.width, c.height] for c in self.cameras], dtype=float)
+        self._focal_px = np.array([0.5 * (c.fx + c.fy) for c in self.cameras])
+        self._focal = np.array([[c.fx, c.fy] for c in self.cameras])
+        self._centre = np.array([[c.cx, c.cy] for c in self.cameras])
+        # cameras fixed in the world: their poses, and the fingertip Jacobians (kept arrays) as they are
+        self._fixed = None if any(mount.frame is not None for mount in self._mounts) else (
+            np.array([mount.p_parent_cam for mount in self._mounts]),
+            np.array([mount.R_parent_cam for mount in self._mounts]),
+            self._J_tips[None],
+        )
+
+    @property
+    def views(self) -> tuple[CameraView, ...]:
+        """The model view per camera (empty before the first `update`)."""
+        if self.model is None:
+            return ()
+        v = self.model
+        return tuple(CameraView(cam, v.px[i], v.J[i], v.P_cam[i]) for i, cam in enumerate(self.cameras))
 
     def update(self) -> None:
-        """Recompute after the robot's configuration changed."""
-        self.views = tuple(CameraView(cam, *_fingertips_in_camera(self.robot, cam)) for cam in self.cameras)
+        """Recompute after the robot's configuration changed.
+
+        Raises:
+            InvalidCameraError: the model puts a fingertip at or behind a camera's image plane.
+        """
+        m, d = self.robot.model, self.robot.data
+        P_w = d.site_xpos[self._sites]
+        for k in range(2):
+            mujoco.mj_jac(m, d, self._J_tips[k], None, P_w[k], self._site_bodies[k])
+        p_wc, R_wc, dP_w = self._camera_poses(P_w)
+        P_cam = (P_w[None] - p_wc[:, None]) @ R_wc  # (c, 2, 3): R_wc^T (P - p_c) per camera
+        Z = P_cam[..., 2:]
+        if not (Z > MIN_DEPTH_M).all():
+            raise InvalidCameraError(
+                f"points must be in front of the camera (Z > {MIN_DEPTH_M} m), got Z = {Z.ravel().tolist()}"
+            )
+        xy = P_cam[..., :2] / Z
+        # d(u, v)/dP_cam = [[fx/Z, 0, -fx X/Z^2], [0, fy/Z, -fy Y/Z^2]]: d(u, v) = f (dXY - xy dZ) / Z
+        dP_cam = np.swapaxes(R_wc, 1, 2)[:, None] @ dP_w
+        J = (self._focal[:, None] / Z)[..., None] * (dP_cam[:, :, :2] - xy[..., None] * dP_cam[:, :, 2:])
+        px = self._focal[:, None] * xy + self._centre[:, None]
+        self.model = ModelView(px, J, P_cam, self._image_size, self._focal_px)
+
+    def _camera_poses(self, P_w: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Each camera's optical frame in the world (c, 3), (c, 3, 3), and the fingertips'
+        velocities relative to it, `dP/dq` (c, 2, 3, nv) (module docstring). The relative
+        velocity is the same for every point of a mount body: with `o` its origin,
+        `J_c,lin = J_o,lin - [p_c - o]_x J_ang`, so `J_P - J_c,lin + [P - p_c]_x J_ang =
+        J_P - J_o,lin + [P - o]_x J_ang`, one `mj_jac` per body."""
+        if self._fixed is not None:
+            return self._fixed
+        d, c = self.robot.data, len(self.cameras)
+        p_wc, R_wc = np.empty((c, 3)), np.empty((c, 3, 3))
+        relative = {-1: self._J_tips}  # by mount body (-1: the world)
+        J_lin, J_ang = self._J_mount
+        for body in self._mount_bodies:
+            mujoco.mj_jac(self.robot.model, d, J_lin, J_ang, d.xpos[body], body)
+            relative[body] = self._J_tips - J_lin + skew_stack(P_w - d.xpos[body]) @ J_ang
+        for i, mount in enumerate(self._mounts):
+            if mount.frame is None:
+                p_wc[i], R_wc[i] = mount.p_parent_cam, mount.R_parent_cam
+                continue
+            kind, idx = mount.frame
+            p_wf, R_wf = (d.site_xpos[idx], d.site_xmat[idx]) if kind == "site" else (d.xpos[idx], d.xmat[idx])
+            R_wf = R_wf.reshape(3, 3)
+            p_wc[i], R_wc[i] = p_wf + R_wf @ mount.p_parent_cam, R_wf @ mount.R_parent_cam
+        return p_wc, R_wc, np.stack([relative[mount.body] for mount in self._mounts])
 
     def angle_defined(self, measured_px: Sequence[np.ndarray]) -> bool:
         """Whether the angle is servoed this frame: in every camera both the measured
@@ -181,10 +267,13 @@ class StereoView:
 
     def features(self, with_angle: bool) -> tuple[np.ndarray, np.ndarray]:
         """Model features `s` (k,) and their Jacobian `ds/dq` (k, nv)."""
-        if not self.views:
+        if self.model is None:
             raise InvalidInputError("StereoView has not been updated at this configuration")
-        s = np.concatenate([camera_features(v.px, with_angle) for v in self.views])
-        J = np.vstack([camera_feature_jacobian(v.px, v.J, with_angle) for v in self.views])
+        v = self.model
+        if not with_angle:
+            return centres(v.px).ravel(), centres(v.J).reshape(-1, v.J.shape[-1])
+        s = np.concatenate([camera_features(px, with_angle) for px in v.px])
+        J = np.vstack([camera_feature_jacobian(px, J, with_angle) for px, J in zip(v.px, v.J, strict=True)])
         return s, J
 
 
@@ -197,8 +286,16 @@ def model_stereo_features(
     return view.features(with_angle)
 
 
-def measured_stereo_features(fingertips_px: Sequence[np.ndarray], with_angle: bool) -> np.ndarray:
+def centres(fingertips_px: np.ndarray) -> np.ndarray:
+    """Every camera's centre feature `(a + b) / 2` (`camera_features` without angle) at once:
+    fingertips (c, 2, ...) -> (c, ...), for pixels (c, 2, 2) or their Jacobians (c, 2, 2, nv)."""
+    return np.asarray(0.5 * (fingertips_px[:, 0] + fingertips_px[:, 1]))
+
+
+def measured_stereo_features(fingertips_px: Sequence[np.ndarray] | np.ndarray, with_angle: bool) -> np.ndarray:
     """Measured features `s` (k,) from each camera's two fingertip pixels."""
+    if not with_angle:
+        return centres(np.asarray(fingertips_px)).ravel()
     return np.concatenate([camera_features(px, with_angle) for px in fingertips_px])
 
 
@@ -218,4 +315,4 @@ def point_rows(s: np.ndarray) -> np.ndarray:
 def pixel_error_norms(e: np.ndarray, with_angle: bool) -> np.ndarray:
     """Image-point error norm of each camera [px] (angles excluded)."""
     per = features_per_camera(with_angle)
-    return np.array([np.hypot(e[i * per], e[i * per + 1]) for i in range(len(e) // per)])
+    return np.asarray(np.hypot(e[0::per], e[1::per]))

@@ -40,10 +40,11 @@ class ImageServo:
         """This frame's code, and the image task to servo (None: brake)."""
         c = self.config
         error, with_angle = frame.error, frame.with_angle
-        within = bool(np.all(pixel_error_norms(error, with_angle) <= frame.tolerance_px)) and not frame.angle_dropped
+        within = bool((pixel_error_norms(error, with_angle) <= frame.tolerance_px).all()) and not frame.angle_dropped
         if with_angle:
-            within &= bool(np.all(np.abs(error[2::3]) <= math.radians(c.tolerance_angle_deg)))
-        weighted = float(np.linalg.norm(self._cost[with_angle] * error))
+            within &= bool((np.abs(error[2::3]) <= math.radians(c.tolerance_angle_deg)).all())
+        weighted_error = self._cost[with_angle] * error
+        weighted = math.sqrt(weighted_error @ weighted_error)
         code = self.progress.update(within, weighted, frame.dt_s)
         tracking = code is StatusCode.CONVERGED and c.after_convergence is AfterConvergence.TRACK
         if code is not StatusCode.SERVOING and not tracking:
