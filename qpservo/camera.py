@@ -165,6 +165,17 @@ class PinholeCamera:
         ideal = cv2.undistortPoints(px.reshape(-1, 1, 2), self.K, self.D, P=self.K)
         return np.asarray(ideal.reshape(-1, 2))
 
+    def distort_pixels(self, px: np.ndarray) -> np.ndarray:
+        """Map ideal pinhole pixels (N, 2) to the pixels the lens shows them at (N, 2), the
+        inverse of `undistort_pixels`: normalise with K, apply D (OpenCV's model), K again."""
+        px = np.atleast_2d(np.asarray(px, dtype=float))
+        if not self.has_distortion:
+            return px.copy()
+        normalised = np.column_stack([(px[:, 0] - self.cx) / self.fx, (px[:, 1] - self.cy) / self.fy,
+                                      np.ones(len(px))])
+        shown, _ = cv2.projectPoints(normalised, np.zeros(3), np.zeros(3), self.K, self.D)
+        return np.asarray(shown.reshape(-1, 2))
+
     def contains(self, px: np.ndarray, margin_px: float = 0.0) -> np.ndarray:
         """Which pixels (N, 2) lie at least `margin_px` inside the image (pixel centres)."""
         px = np.atleast_2d(np.asarray(px, dtype=float))

@@ -4,6 +4,8 @@ Examples:
     qpservo sim panda                                  # ball-1, real time, 30 Hz
     qpservo sim panda --scene pitcher-1 --lockstep
     qpservo sim panda --scene my_scene.toml --calib-error-mm 20 --calib-error-deg 2 --seed 3
+    qpservo sim panda --scene ball-2 --perturb realistic   # the shipped realistic world
+    qpservo sim panda --perturb my_world.toml              # see qpservo_sim/perturbation.py
     qpservo sim panda --scene all --snapshot shots/    # PNGs of both views, no Zenoh
 """
 
@@ -18,6 +20,7 @@ from pathlib import Path
 from qpservo.errors import InvalidConfigError
 from qpservo.transport import add_zenoh_arguments, open_session
 from qpservo_sim.node import NodeConfig, SimNode
+from qpservo_sim.perturbation import Perturbation, load_perturbation
 from qpservo_sim.scene import list_scenes, load_scene
 from qpservo_sim.snapshot import save_snapshot
 from qpservo_sim.world import World
@@ -39,11 +42,17 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="camera frame rate (default 30)")
     parser.add_argument("--name", metavar="ID", help="namespace qpservo/ID (default: the robot)")
     parser.add_argument("--seed", type=int, default=0,
-                        help="seed of the calibration error, joint-state noise and scripted walk")
+                        help="seed of the perturbation (unless its file gives one), joint-state noise "
+                             "and scripted walk")
+    parser.add_argument("--perturb", metavar="FILE",
+                        help="a world that is not the controller's model: a TOML file (kinematics, cameras, "
+                             "images, joint_state, transport; INTERFACE.md section 5) or 'realistic' (the "
+                             "shipped profile); the controller is never told")
     parser.add_argument("--calib-error-mm", type=float, default=0.0, metavar="MM",
-                        help="publish camera poses off by this translation (rendering stays true)")
+                        help="publish camera poses off by this translation (rendering stays true); shorthand "
+                             "for [cameras] position_error_m, added to --perturb's")
     parser.add_argument("--calib-error-deg", type=float, default=0.0, metavar="DEG",
-                        help="publish camera poses off by this rotation")
+                        help="publish camera poses off by this rotation ([cameras] rotation_error_deg)")
     parser.add_argument("--hold-timeout", type=float, default=0.1, metavar="S",
                         help="hold still when no command arrived for this long (default 0.1 s)")
     parser.add_argument("--snapshot", type=Path, metavar="DIR",
@@ -81,11 +90,13 @@ def run(args: argparse.Namespace) -> int:
     stop = threading.Event()
     for signum in (signal.SIGINT, signal.SIGTERM):
         signal.signal(signum, lambda *_: stop.set())
-    world = World(scene, seed=args.seed)
+    perturbation = load_perturbation(args.perturb) if args.perturb else Perturbation()
+    world = World(scene, seed=args.seed, perturbation=perturbation)
     session = open_session(args)
     node = SimNode(session, world, config)
     mode = "lockstep" if config.lockstep else "real time"
-    print(f"qpservo sim: scene {scene.name} on {node.ns}/, {config.rate_hz:g} Hz, {mode}",
+    world_kind = "" if perturbation.ideal else f", perturbed by {args.perturb}"
+    print(f"qpservo sim: scene {scene.name} on {node.ns}/, {config.rate_hz:g} Hz, {mode}{world_kind}",
           file=sys.stderr, flush=True)
     try:
         node.run(stop)

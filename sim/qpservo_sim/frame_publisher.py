@@ -2,9 +2,14 @@
 
 Frame `seq` of a `World`, every message stamped with the sim time `sim_time_s`:
 
-    {ns}/joint_state            `encode_joint_state` (through the joint-state noise, if any)
+    {ns}/joint_state            `encode_joint_state` (through the joint-state sensor, if any)
     {ns}/camera/{side}/image    the raw pixels, attachment `image_attachment(seq, sim_time_s, .)`
     {ns}/sim/truth              `encode_truth` (evaluation only; `truth=False` leaves it out)
+
+A perturbed transport (`[transport]` of `--perturb`) never publishes a fraction
+`frame_drop` of the pairs (one seeded draw per frame) and holds the images back for
+`image_delay` on the caller's clock (`now`: monotonic seconds in real time, the frame
+counter in lockstep) in a `DelayLine`; `flush(now)` puts those whose time has come.
 
 The joint state goes first: a service that pairs the images with their frame's joint state
 then has it when the pair completes. Publishers block rather than drop (a dropped image
@@ -24,7 +29,8 @@ import numpy as np
 import zenoh
 
 from qpservo.messages import encode_joint_state, encode_truth, image_attachment
-from qpservo_sim.noise import JointStateNoise
+from qpservo_sim.delay_line import DelayLine
+from qpservo_sim.noise import JointStateSensor
 from qpservo_sim.stereo_rig import STEREO
 from qpservo_sim.world import World
 
@@ -35,14 +41,17 @@ class FramePublisher:
     """Publishes `world`'s frames under namespace `ns` on `session` (the caller closes it).
 
     Args:
-        joint_noise: noise added to the published joint state (None: the true state).
+        sensor: turns the true joint state into the published one (None: the true state).
         truth: also publish `sim/truth`.
+        frame_drop: fraction of the frame pairs never published (seeded by `seed`).
+        image_delay: how long images are held back, on the clock of `publish`'s `now`.
     """
 
     def __init__(self, session: zenoh.Session, ns: str, world: World,
-                 joint_noise: JointStateNoise | None = None, truth: bool = True) -> None:
+                 sensor: JointStateSensor | None = None, truth: bool = True, frame_drop: float = 0.0,
+                 image_delay: float = 0.0, seed: int = 0) -> None:
         self.world = world
-        self._joint_noise = joint_noise
+        self._sensor = sensor
         block = zenoh.CongestionControl.BLOCK
         self._image_pub = {s: session.declare_publisher(f"{ns}/camera/{s}/image", congestion_control=block)
                            for s in STEREO}
@@ -54,24 +63,55 @@ class FramePublisher:
         self._images = (np.frombuffer(self._payloads[0], np.uint8).reshape(shape),
                         np.frombuffer(self._payloads[1], np.uint8).reshape(shape))
         """Writable views of `_payloads`: the cameras render into them."""
+        self._frame_drop = frame_drop
+        self._drop_rng = np.random.default_rng([seed, 0xD409])
+        self.delayed: DelayLine[tuple[int, list[tuple[bytes | bytearray, bytes]]]] | None = (
+            DelayLine(image_delay) if image_delay > 0.0 else None)
 
-    def publish(self, seq: int, on_images: Callable[[int], None] | None = None) -> None:
-        """Render and publish frame `seq` at the world's current state.
+    def publish(self, seq: int, on_images: Callable[[int], None] | None = None, now: float = 0.0) -> list[int]:
+        """Render and publish frame `seq` at the world's current state; returns the seqs
+        whose images went out (this frame's, none if dropped or delayed, and any delayed
+        frame due at `now`).
 
-        `on_images(seq)` runs just before the images are handed to Zenoh (where a latency
-        benchmark starts its clock)."""
+        `on_images(seq)` runs just before a frame's images are handed to Zenoh (where a
+        latency benchmark starts its clock)."""
         sim_time_s = self.world.time_s
-        images = self.world.stereo.images(out=self._images)
+        dropped = self._drop_rng.random() < self._frame_drop
+        images = None if dropped else self.world.stereo.images(out=self._images)
         state = self.world.joint_state()
-        if self._joint_noise is not None:
-            state = self._joint_noise.apply(state)
-        self._state_pub.put(encode_joint_state(sim_time_s, seq, state["name"], state["position"], state["velocity"]))
-        if on_images is not None:
-            on_images(seq)
-        for side, payload, image in zip(STEREO, self._payloads, images, strict=True):
-            self._image_pub[side].put(payload, attachment=image_attachment(seq, sim_time_s, image))
+        if self._sensor is not None:
+            state = self._sensor.apply(state)
+        self._state_pub.put(encode_joint_state(state["stamp"], seq, state["name"], state["position"],
+                                               state["velocity"]))
+        sent = []
+        if images is not None:
+            attachments = [image_attachment(seq, sim_time_s, image) for image in images]
+            if self.delayed is None:
+                self._put_images(seq, list(zip(self._payloads, attachments, strict=True)), on_images)
+                sent.append(seq)
+            else:
+                self.delayed.put(now, (seq, [(bytes(p), a) for p, a in zip(self._payloads, attachments,
+                                                                            strict=True)]))
+        sent += self.flush(now, on_images)
         if self._truth_pub is not None:
             self._truth_pub.put(encode_truth(seq, self.world.truth()))
+        return sent
+
+    def flush(self, now: float, on_images: Callable[[int], None] | None = None) -> list[int]:
+        """Put the delayed images due at `now`; returns their seqs."""
+        if self.delayed is None:
+            return []
+        due = self.delayed.take_due(now)
+        for seq, entries in due:
+            self._put_images(seq, entries, on_images)
+        return [seq for seq, _ in due]
+
+    def _put_images(self, seq: int, entries: list[tuple[bytes | bytearray, bytes]],
+                    on_images: Callable[[int], None] | None) -> None:
+        if on_images is not None:
+            on_images(seq)
+        for side, (payload, attachment) in zip(STEREO, entries, strict=True):
+            self._image_pub[side].put(payload, attachment=attachment)
 
     def close(self) -> None:
         """Undeclare the publishers."""

@@ -9,6 +9,14 @@ with `frame_seq == k`, applies it (or holds) for exactly one period, and goes on
 so runs repeat exactly. Gripper commands apply at the next physics chunk; in
 lockstep, one sent before frame k's motion command applies with it.
 
+A perturbed world (`World.perturbation`, `--perturb`; `calib_error_*` add to its
+`[cameras]`) publishes camera info off from the true cameras (`calibration`), a joint
+state through the sensor's offsets, noise and delay (`noise`), and drops and delays
+image pairs (`FramePublisher`). In lockstep the awaited command is the one answering the
+images that went out this frame (a delayed frame's, `round(image_delay_s rate)` frames
+back); a frame that sent none (dropped, or the delay line still filling) waits for
+nothing and keeps the last command, as a robot's controller would.
+
 Zenoh callbacks only decode into `_Inbox` and set an event; the loop thread owns
 the World. Camera info is published at 1 Hz and answered by queryables; resets
 are queued by the `sim/reset` queryable and done between frames.
@@ -27,7 +35,6 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
-import numpy as np
 import zenoh
 
 from qpservo.camera import PinholeCamera
@@ -41,9 +48,9 @@ from qpservo.messages import (
     encode_reset_reply,
 )
 from qpservo.transport import namespace
-from qpservo_sim.calibration import perturb_camera
+from qpservo_sim.calibration import published_cameras
 from qpservo_sim.frame_publisher import JSON, FramePublisher
-from qpservo_sim.noise import JointStateNoise
+from qpservo_sim.noise import JointStateSensor
 from qpservo_sim.stereo_rig import STEREO
 from qpservo_sim.world import World
 
@@ -129,7 +136,8 @@ class SimNode:
     Args:
         session: an open Zenoh session (the caller closes it after `close()`).
         world: the World to run; the node owns it from the thread that calls `run`.
-        config: rates, timeouts, namespace, calibration error.
+        config: rates, timeouts, namespace, calibration error (added to the world's
+            perturbation), the seed of the draws (unless the perturbation gives one).
     """
 
     def __init__(self, session: zenoh.Session, world: World, config: NodeConfig) -> None:
@@ -139,14 +147,18 @@ class SimNode:
         self.ns = namespace(config.name)
         self.seq = 0
         self._inbox = _Inbox()
-        rng = np.random.default_rng(config.seed)
-        self.published_cameras: dict[str, PinholeCamera] = {
-            side: perturb_camera(cam, config.calib_error_mm, config.calib_error_deg, rng)
-            for side, cam in zip(STEREO, world.camera_models(), strict=True)
-        }
+        perturbation = world.perturbation.with_calibration_error(config.calib_error_mm, config.calib_error_deg)
+        seed = perturbation.seed_or(config.seed)
+        self.published_cameras: dict[str, PinholeCamera] = dict(
+            zip(STEREO, published_cameras(world.camera_models(), perturbation.cameras, seed), strict=True))
         self._info = {side: encode_camera_info(cam) for side, cam in self.published_cameras.items()}
         ns, block = self.ns, zenoh.CongestionControl.BLOCK
-        self._frames = FramePublisher(session, ns, world, JointStateNoise(world.scene.joint_noise, config.seed))
+        sensor = JointStateSensor(world.scene.joint_noise, seed, perturbation.joint_state.noise_std_rad,
+                                  world.joint_offsets_rad, perturbation.joint_state.delay_s)
+        delay_s = perturbation.transport.image_delay_s
+        self._frames = FramePublisher(session, ns, world, sensor, frame_drop=perturbation.transport.frame_drop,
+                                      image_delay=round(delay_s * config.rate_hz) if config.lockstep else delay_s,
+                                      seed=seed)
         self._info_pub = {
             s: session.declare_publisher(f"{ns}/camera/{s}/info", encoding=JSON) for s in STEREO
         }
@@ -211,13 +223,13 @@ class SimNode:
         while not stop.is_set() and (max_frames is None or published < max_frames):
             self._serve_resets()
             self._publish_info()
-            self._frames.publish(self.seq)
+            sent = self._frames.publish(self.seq, now=self.seq if self.config.lockstep else time.monotonic())
             self._publish_errors()
             steps = max(1, round((published + 1) * steps_per_frame)
                         - round(published * steps_per_frame))
             published += 1
             if self.config.lockstep:
-                self._advance_lockstep(steps, stop)
+                self._advance_lockstep(steps, stop, sent[-1] if sent else None)
             else:
                 self._advance_realtime(steps, stop)
             self.seq += 1
@@ -237,6 +249,8 @@ class SimNode:
     def _serve_resets(self) -> None:
         while (query := self._reset_queryable.try_recv()) is not None:
             self.world.reset()
+            if self._frames.delayed is not None:
+                self._frames.delayed.clear()  # images of the world before the reset
             reply = encode_reset_reply(self.world.time_s, self.seq, self.world.scene.name)
             query.reply(f"{self.ns}/sim/reset", reply, encoding=JSON)
 
@@ -255,11 +269,17 @@ class SimNode:
                                           duration_s=1.0 / self.config.rate_hz)
         self._applied = motion
 
-    def _advance_lockstep(self, steps: int, stop: threading.Event) -> None:
+    def _advance_lockstep(self, steps: int, stop: threading.Event, awaited_seq: int | None) -> None:
+        """Wait for the command of frame `awaited_seq` (None: none, keep the last one), apply
+        it for `steps` physics steps."""
+        if awaited_seq is None:
+            self._apply(self._applied)
+            self.world.step_frame(steps * self.world.timestep_s)
+            return
         deadline_mono_s = time.monotonic() + self.config.lockstep_wait_s
         while not stop.is_set():
             motion = self._inbox.motion()
-            if motion is not None and motion.command.frame_seq == self.seq:
+            if motion is not None and motion.command.frame_seq == awaited_seq:
                 break
             if time.monotonic() >= deadline_mono_s:
                 motion = None
@@ -285,12 +305,23 @@ class SimNode:
             n = min(chunk, steps - done)
             self.world.step_frame(n * dt_s)
             done += n
-            delay_s = self._frame_mono_s + done * dt_s - time.monotonic()
-            if delay_s > 0.0:
-                stop.wait(delay_s)
+            self._wait_until(self._frame_mono_s + done * dt_s, stop)
         self._frame_mono_s += steps * dt_s
         if time.monotonic() - self._frame_mono_s > MAX_LAG_S:  # too slow: do not catch up
             self._frame_mono_s = time.monotonic()
+
+    def _wait_until(self, mono_s: float, stop: threading.Event) -> None:
+        """Sleep until `mono_s`, putting delayed images out when they are due."""
+        while not stop.is_set():
+            now = time.monotonic()
+            self._frames.flush(now)
+            due = self._frames.delayed.next_due if self._frames.delayed is not None else None
+            wake = mono_s if due is None else min(mono_s, due)
+            if wake - now <= 0.0:
+                if mono_s - now <= 0.0:
+                    return
+                continue
+            stop.wait(wake - now)
 
     def close(self) -> None:
         """Undeclare everything this node declared."""

@@ -10,7 +10,10 @@ Intrinsics from the vertical field of view and the MJCF resolution (w, h):
 parent (`world`, or the body it is mounted on); its pose now is `T_world_cam`.
 
 Images are rendered RGB (H, W, 3) uint8; a `mono8` scene delivers the BT.601 luma
-of the render, (H, W) uint8, like a grayscale imager.
+of the render, (H, W) uint8, like a grayscale imager. A perturbed world (`--perturb`)
+gives the true lenses a radial distortion `k1` (`qpservo_sim.lens`: the render is
+resampled, and true pixels are distorted projections) and degrades the delivered images
+(`qpservo_sim.image_noise`).
 """
 
 from __future__ import annotations
@@ -23,6 +26,8 @@ import numpy as np
 
 from qpservo.camera import PinholeCamera
 from qpservo.errors import InvalidCameraError, RobotModelError
+from qpservo_sim.image_noise import ImageDegradation
+from qpservo_sim.lens import LensDistortion
 
 STEREO = ("left", "right")
 R_MJCAM_OPTICAL = np.diag([1.0, -1.0, -1.0])
@@ -35,20 +40,27 @@ class StereoRig:
     Args:
         encoding: what the cameras deliver, `rgb8` or `mono8` (the scene's `[images] encoding`).
         scene: the scene's name, for the errors.
+        distortion_k1: the true lenses' radial distortion (0: ideal pinholes).
+        degradation: blur and noise of the delivered images (None: none).
     """
 
-    def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, encoding: str, scene: str) -> None:
+    def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, encoding: str, scene: str,
+                 distortion_k1: float = 0.0, degradation: ImageDegradation | None = None) -> None:
         for cam in STEREO:
             if mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, cam) < 0:
                 raise RobotModelError(f"scene {scene} needs cameras {STEREO}")
         self.model, self.data = model, data
         self.encoding = encoding
         self._renderer: mujoco.Renderer | None = None
+        self._D = np.array([distortion_k1, 0.0, 0.0, 0.0, 0.0])
+        self._models = tuple(self._camera_model(name) for name in STEREO)
+        self._lenses = (tuple(LensDistortion(m) for m in self._models) if distortion_k1 != 0.0 else None)
+        self._degradation = degradation if degradation is not None and degradation.active else None
 
     def camera_models(self) -> tuple[PinholeCamera, PinholeCamera]:
-        """The TRUE (left, right) cameras: intrinsics and optical-frame pose in the parent."""
-        left, right = (self._camera_model(name) for name in STEREO)
-        return left, right
+        """The TRUE (left, right) cameras: intrinsics, the true lens's distortion and the
+        optical-frame pose in the parent."""
+        return self._models[0], self._models[1]
 
     def _camera_model(self, name: str) -> PinholeCamera:
         cam = self.model.camera(name)
@@ -62,7 +74,7 @@ class StereoRig:
         T[:3, 3] = cam.pos
         body = int(cam.bodyid[0])
         parent = "world" if body == 0 else self.model.body(body).name
-        return PinholeCamera(width, height, K, parent_frame=parent, T_parent_cam=T)
+        return PinholeCamera(width, height, K, self._D, parent_frame=parent, T_parent_cam=T)
 
     def T_world_cam(self, name: str) -> np.ndarray:
         """Pose of camera `name`'s optical frame in the world, now [m]."""
@@ -73,13 +85,14 @@ class StereoRig:
         return T
 
     def project(self, p_world: np.ndarray) -> dict[str, list[float]]:
-        """True pixels of a world point in each camera that sees it in front (else omitted)."""
+        """True pixels of a world point in each camera that sees it in front (else omitted),
+        where the true lens shows it."""
         out = {}
         for name, model in zip(STEREO, self.camera_models(), strict=True):
             T = self.T_world_cam(name)
             p_cam = T[:3, :3].T @ (np.asarray(p_world) - T[:3, 3])
             try:
-                out[name] = model.project(p_cam).tolist()
+                out[name] = model.distort_pixels(model.project(p_cam))[0].tolist()
             except InvalidCameraError:
                 continue
         return out
@@ -106,18 +119,25 @@ class StereoRig:
 
     def images(self, out: tuple[np.ndarray, np.ndarray] | None = None) -> tuple[np.ndarray, np.ndarray]:
         """The (left, right) images as the cameras deliver them: rgb8 (H, W, 3) or mono8 (H, W)
-        (BT.601 luma of the render, like a grayscale imager); written into `out` (two
-        C-contiguous uint8 arrays of `image_shape`) when given."""
-        if self.encoding == "mono8":
-            rgb = self.render_stereo()
-            if out is None:
-                return cv2.cvtColor(rgb[0], cv2.COLOR_RGB2GRAY), cv2.cvtColor(rgb[1], cv2.COLOR_RGB2GRAY)
-            for image, dst in zip(rgb, out, strict=True):
-                cv2.cvtColor(image, cv2.COLOR_RGB2GRAY, dst=dst)
-            return out
-        if out is None:
-            return self.render_stereo()
-        return self.render(STEREO[0], out[0]), self.render(STEREO[1], out[1])
+        (BT.601 luma of the render, like a grayscale imager), through the true lens and the
+        image degradation; written into `out` (two C-contiguous uint8 arrays of
+        `image_shape`) when given."""
+        dst = out if out is not None else tuple(np.empty(self.image_shape, np.uint8) for _ in STEREO)
+        lensed = self._lenses is not None
+        for k, name in enumerate(STEREO):
+            if self.encoding == "mono8" or lensed:
+                rgb = self.render(name)
+                if self.encoding == "mono8":
+                    rgb = cv2.cvtColor(rgb, cv2.COLOR_RGB2GRAY)
+                if self._lenses is not None:
+                    self._lenses[k].apply(rgb, dst[k])
+                else:
+                    dst[k][...] = rgb
+            else:
+                self.render(name, dst[k])
+            if self._degradation is not None:
+                self._degradation.apply(dst[k])
+        return dst[0], dst[1]
 
     def close(self) -> None:
         """Free the renderer's GL context."""

@@ -5,12 +5,14 @@ INTERFACE `sim/truth` without `seq`, at the world's sim time `stamp` [s]:
     q                       every reported joint [rad, m] (`World.joint_names` order)
     tcp_world, tcp_px       the fingertip centre in the world [m] and its true pixels
     objects.{name}          `pos` of the object body, `marker_world`, `marker_px`
-    cameras.{side}          `T_world_camera`, the optical frame now (4x4, [m])
+    cameras.{side}          the TRUE cameras: `T_world_camera`, the optical frame now
+                            (4x4, [m]), `K` (3x3 [px]) and `D` (the true lens, OpenCV's
+                            [k1, k2, p1, p2, k3]), whatever the published camera info says
 
 and the extensions `fingertips.{site}: {world, px}` (the fingertip marker sites) and,
 for a scripted body, `body: {phase, walk_end_s, base_pos, base_quat}` (phase
 `waiting`, `walking` or `standing`). Pixels `{side: [u, v]}` list only the cameras
-that see the point in front (`StereoRig.project`).
+that see the point in front, where the true lens shows it (`StereoRig.project`).
 """
 
 from __future__ import annotations
@@ -53,5 +55,7 @@ def ground_truth(world: World) -> dict[str, Any]:
         "tcp_px": project(tcp),
         "fingertips": fingertips,
         "objects": objects,
-        "cameras": {name: {"T_world_camera": world.stereo.T_world_cam(name).tolist()} for name in STEREO},
+        "cameras": {name: {"T_world_camera": world.stereo.T_world_cam(name).tolist(), "K": cam.K.tolist(),
+                           "D": cam.D.tolist()}
+                    for name, cam in zip(STEREO, world.camera_models(), strict=True)},
     }

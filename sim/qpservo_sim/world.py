@@ -9,6 +9,11 @@ that act on them, one file each (the math is in their docstrings):
     stereo_rig      the true cameras, their poses now, projection, the images
     truth           the `sim/truth` dict
 
+A `Perturbation` (`--perturb`) makes it a world that is not the controller's model: the
+robot's links lengthened in the sim's copy of the model and the encoder zeros off
+(`kinematic_errors`), the true lenses distorted and the images degraded (`stereo_rig`);
+what is published about it (camera info, joint state, transport) the node perturbs.
+
 Each physics step of `step_frame` sets the arm's and the gripper's servo targets,
 then the scripted body, then steps MuJoCo.
 
@@ -30,8 +35,11 @@ from qpservo.camera import PinholeCamera
 from qpservo_sim.arm_servo import ArmServo
 from qpservo_sim.body_posture import BodyPosture
 from qpservo_sim.gripper_servo import GripperServo
+from qpservo_sim.image_noise import ImageDegradation
+from qpservo_sim.kinematic_errors import joint_offsets, lengthen_links
 from qpservo_sim.model_lookup import joint
 from qpservo_sim.motion import BodyMotion, BodyPose
+from qpservo_sim.perturbation import Perturbation
 from qpservo_sim.scene import Scene, load_scene
 from qpservo_sim.stereo_rig import StereoRig
 from qpservo_sim.truth import ground_truth
@@ -42,15 +50,27 @@ class World:
 
     Args:
         scene: a `Scene`, a built-in scene name (`ball-1`) or a scene TOML path.
-        seed: seeds the scripted motion's end jitter and sway phases (if any).
+        seed: seeds the scripted motion's end jitter and sway phases (if any), and the
+            perturbation's draws unless its file gives a seed.
+        perturbation: how the world differs from the controller's model (None: it does not).
 
     Attributes:
         stereo: the cameras (`StereoRig`): models, poses now, projection, images.
+        perturbation: the world's `Perturbation`; `perturbation_seed` seeds its draws.
+        joint_offsets_rad: the controlled joints' encoder zero errors [rad] (published, not true).
+        link_changes_m: how much each robot body's offset was lengthened [m].
     """
 
-    def __init__(self, scene: Scene | str | Path = "ball-1", seed: int = 0) -> None:
+    def __init__(self, scene: Scene | str | Path = "ball-1", seed: int = 0,
+                 perturbation: Perturbation | None = None) -> None:
         self.scene = scene if isinstance(scene, Scene) else load_scene(scene)
-        self.model = self.scene.build_spec().compile()
+        self.perturbation = perturbation or Perturbation()
+        self.perturbation_seed = self.perturbation.seed_or(seed)
+        kinematics = self.perturbation.kinematics
+        spec = self.scene.build_spec()
+        self.link_changes_m = lengthen_links(spec, kinematics.link_length_error_m,
+                                             np.random.default_rng([self.perturbation_seed, 0x1146]))
+        self.model = spec.compile()
         self.data = mujoco.MjData(self.model)
         robot, name = self.scene.robot, self.scene.name
         self.arm_joints: tuple[str, ...] = robot.controlled_joints
@@ -62,7 +82,11 @@ class World:
         self._arm = ArmServo(self.model, self.data, self.arm_joints, np.array(robot.velocity_limits_rad_s), name)
         self.q_min, self.q_max = self._arm.q_min, self._arm.q_max
         self._gripper = GripperServo(self.model, self.data, self.scene)
-        self.stereo = StereoRig(self.model, self.data, self.scene.image_encoding, name)
+        self.joint_offsets_rad = joint_offsets(len(self.arm_joints), kinematics.joint_offset_rad,
+                                               np.random.default_rng([self.perturbation_seed, 0x0FF5]))
+        self.stereo = StereoRig(self.model, self.data, self.scene.image_encoding, name,
+                                self.perturbation.cameras.distortion_k1,
+                                ImageDegradation(self.perturbation.images, self.perturbation_seed))
         self.object_names: tuple[str, ...] = tuple(o.name for o in self.scene.objects)
         self.reset()
 
