@@ -80,8 +80,8 @@ def _truth(client: ServoClient) -> dict[str, Any]:
 
 
 def _click_above_ball(client: ServoClient, lift_m: float) -> tuple[tuple[float, float], tuple[float, float]]:
-    cameras = query_cameras(client.session, "qpservo/panda", 10.0)
-    left, right = click_pixels(_truth(client), cameras, Step("ball", lift_m=lift_m), np.random.default_rng(0))
+    query_cameras(client.session, "qpservo/panda", 10.0)  # the service's camera model is up
+    left, right = click_pixels(_truth(client), Step("ball", lift_m=lift_m), np.random.default_rng(0))
     return (left[0], left[1]), (right[0], right[1])
 
 

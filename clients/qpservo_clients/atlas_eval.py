@@ -28,7 +28,6 @@ from __future__ import annotations
 
 import dataclasses
 import json
-import threading
 import tomllib
 from collections.abc import Callable
 from pathlib import Path
@@ -36,46 +35,17 @@ from typing import Any
 
 import numpy as np
 
-from qpservo.control.features import wrap_line_angle
 from qpservo.messages import ServiceStatus
-from qpservo_clients.report import REACHED_STATES, per_camera_errors, write_report
+from qpservo_clients.report import hold_metrics, write_report
 from qpservo_clients.scenarios import SCENARIOS, Scenario
 from qpservo_clients.scripted import RunRecord, run_scenario
+from qpservo_clients.truth_frames import SIDES, TruthFrame, stats
 
-SIDES = ("left", "right")
 MAX_SSE_PX = 3.0
 START_SPREAD_RAD = np.array([0.3, 0.25, 0.3, 0.3, 0.4, 0.4, 0.4])
 """Half-widths of the uniform random starting arm configuration around the scene's [rad]."""
 START_MARGIN_PX = 40.0
 """A random start must show both fingertips this far inside both images (at t = 0) [px]."""
-
-
-class AtlasTruthLog:
-    """Per frame of `sim/truth`: stamp, arm q, true fingertip, TCP and marker pixels (thread-safe)."""
-
-    def __init__(self, obj: str = "ball", n_arm: int = 7) -> None:
-        self.obj, self.n_arm = obj, n_arm
-        self.lock = threading.Lock()
-        self.frames: dict[int, dict[str, Any]] = {}
-
-    def __call__(self, truth: dict[str, Any]) -> None:
-        tips = truth["fingertips"]
-        try:
-            frame = {
-                "stamp": float(truth["stamp"]),
-                "q": truth["q"][: self.n_arm],
-                "tips": np.array([[tips[f]["px"][s] for f in tips] for s in SIDES], float),  # (side, tip, uv)
-                "tcp": np.array([truth["tcp_px"][s] for s in SIDES], float),
-                "marker": np.array([truth["objects"][self.obj]["marker_px"][s] for s in SIDES], float),
-            }
-        except KeyError:  # a point behind a camera has no pixel: out of view
-            frame = {"stamp": float(truth["stamp"]), "q": truth["q"][: self.n_arm], "tips": None}
-        with self.lock:
-            self.frames[int(truth["seq"])] = frame
-
-    def between(self, t0: float, t1: float) -> list[dict[str, Any]]:
-        with self.lock:
-            return [f for _, f in sorted(self.frames.items()) if t0 - 1e-9 <= f["stamp"] <= t1 + 1e-9]
 
 
 def random_start_q(rng: np.random.Generator, start_q: np.ndarray, q_min: np.ndarray,
@@ -135,76 +105,59 @@ def _gripper_seen(world: Any, params: Any, cv2: Any, detect: Callable[..., Any])
                for img in images)
 
 
-def _stats(values: np.ndarray) -> dict[str, list[float]]:
-    return {"mean": values.mean(axis=0).tolist(), "std": values.std(axis=0).tolist(),
-            "max": values.max(axis=0).tolist()}
+def _in_view(frame: TruthFrame, width: int, height: int) -> bool:
+    tips = frame.tips
+    return tips is not None and bool(np.all((tips[..., 0] >= 0) & (tips[..., 0] <= width - 1)
+                                            & (tips[..., 1] >= 0) & (tips[..., 1] <= height - 1)))
 
 
-def atlas_metrics(record: RunRecord, log: AtlasTruthLog, hold_s: float, q_min: np.ndarray,
-                  q_max: np.ndarray, width: int, height: int) -> dict[str, Any]:
-    """Truth-side metrics of one Atlas trial (module docstring) as a JSON-able dictionary."""
+def atlas_metrics(record: RunRecord, hold_s: float, q_min: np.ndarray, q_max: np.ndarray, width: int,
+                  height: int, obj: str = "ball") -> dict[str, Any]:
+    """Truth-side metrics of one Atlas trial (module docstring) as a JSON-able dictionary; the
+    hold's true and measured errors are `report.hold_metrics`'."""
     out: dict[str, Any] = {"reached": False}
     if not record.targets:
         return out
     target = record.targets[-1]  # the reach (an approach click may come first)
     t_click = float(record.truth_start["stamp"])
-    marker0 = np.array([record.truth_start["objects"][log.obj]["marker_px"][s] for s in SIDES], float)
+    marker0 = np.array([record.truth_start["objects"][obj]["marker_px"][s] for s in SIDES], float)
     offset = np.array([target.left_px, target.right_px], float) - marker0
-    mine = [(s.frame_stamp, s) for s in record.statuses
-            if s.target_id == target.id and s.frame_stamp is not None and s.error]
-    arrived = [t for t, s in mine if s.state in REACHED_STATES]
-    frames = log.between(t_click, float(record.truth_end["stamp"]))
-    in_view = all(f["tips"] is not None and bool(np.all((f["tips"][..., 0] >= 0) & (f["tips"][..., 0] <= width - 1)
-                                                     & (f["tips"][..., 1] >= 0) & (f["tips"][..., 1] <= height - 1)))
-                  for f in frames)
-    q = np.array([f["q"] for f in frames]) if frames else np.zeros((0, len(q_min)))
-    margin = float(np.minimum(q - q_min, q_max - q).min()) if len(q) else None
+    frames = record.truth.between(t_click, float(record.truth_end["stamp"]))
+    q = np.array([f.q[: len(q_min)] for f in frames]) if frames else np.zeros((0, len(q_min)))
     out.update(
         click_offset_px=np.linalg.norm(offset, axis=1).tolist(),
-        in_view=in_view,
+        in_view=all(_in_view(f, width, height) for f in frames),
         feature_lost_frames=sum(1 for s in record.statuses if s.reason == "feature_lost"),
-        joint_margin_rad=margin,
+        joint_margin_rad=float(np.minimum(q - q_min, q_max - q).min()) if len(q) else None,
         frames=len(frames),
     )
-    if frames and frames[0]["tips"] is not None:
-        f0 = frames[0]
-        out["start_error_px"] = np.linalg.norm(f0["tips"].mean(axis=1) - f0["marker"] - offset, axis=1).tolist()
-    if not arrived:
+    f0 = frames[0] if frames else None
+    if f0 is not None and f0.tips is not None and obj in f0.markers:
+        out["start_error_px"] = np.linalg.norm(f0.tips.mean(axis=1) - f0.markers[obj] - offset, axis=1).tolist()
+    hold = hold_metrics(record, target, hold_s)
+    if not hold or hold["true_error_px"] is None:
         return out
-    t_arrival = arrived[0]
-    hold = [f for f in log.between(t_arrival, t_arrival + hold_s) if f["tips"] is not None]
-    if not hold:
-        return out
-    p_true = np.array([f["tips"].mean(axis=1) for f in hold])  # (frames, side, uv)
-    marker = np.array([f["marker"] for f in hold])
-    tcp = np.array([f["tcp"] for f in hold])
-    err = np.linalg.norm(p_true - marker - offset, axis=2)
-    held = [s for t, s in mine if t_arrival - 1e-9 <= t <= t_arrival + hold_s + 1e-9]
-    measured = np.array([per_camera_errors(s.error)[0] for s in held])
+    t_arrival = hold["arrival_s"]
+    held = [f for f in record.truth.between(t_arrival, t_arrival + hold["hold_s"])
+            if f.tips is not None and f.tcp is not None and obj in f.markers]
+    marker = np.array([f.markers[obj] for f in held])
     out.update(
         reached=True,
         time_to_converge_s=t_arrival - t_click,
-        hold_s=float(hold[-1]["stamp"] - hold[0]["stamp"]),
-        error_px=_stats(err),
-        error_at_arrival_px=err[0].tolist(),
-        error_marker_px=_stats(np.linalg.norm(p_true - marker, axis=2)),
-        error_tcp_px=_stats(np.linalg.norm(tcp - marker, axis=2)),
-        measured_error_px=_stats(measured) if len(measured) else None,
+        hold_s=float(held[-1].stamp - held[0].stamp) if held else 0.0,
+        error_px=hold["true_error_px"],
+        error_at_arrival_px=hold["true_error_at_arrival_px"],
+        error_marker_px=stats(np.linalg.norm(np.array([f.tips.mean(axis=1) for f in held if f.tips is not None])
+                                             - marker, axis=2)),
+        error_tcp_px=stats(np.linalg.norm(np.array([f.tcp for f in held]) - marker, axis=2)),
+        measured_error_px=hold["measured_error_px"],
     )
-    if target.step.angle_deg is not None:
-        out["angle_error_deg"] = _stats(np.abs(_finger_line_error_deg(np.array([f["tips"] for f in hold]),
-                                                                      target.step.angle_deg)))
+    if "true_angle_error_deg" in hold:
+        out["angle_error_deg"] = hold["true_angle_error_deg"]
     if "start_error_px" in out:
         out["error_pct_of_start"] = (100.0 * np.array(out["error_px"]["mean"])
                                      / np.array(out["start_error_px"])).tolist()
     return out
-
-
-def _finger_line_error_deg(tips_px: np.ndarray, target_deg: float) -> np.ndarray:
-    """In-image finger-line angle minus `target_deg`, modulo 180 in [-90, 90) [deg], of
-    true fingertip pixels `(frames, side, tip, uv)`."""
-    d = tips_px[:, :, 1] - tips_px[:, :, 0]
-    return np.degrees(wrap_line_angle(np.arctan2(d[..., 1], d[..., 0]) - np.radians(target_deg)))
 
 
 def check_atlas(metrics: dict[str, Any]) -> list[str]:
@@ -224,9 +177,11 @@ def check_atlas(metrics: dict[str, Any]) -> list[str]:
 
 def run_atlas_trial(seed: int, out_dir: Path, random_start: bool = False, scenario: Scenario | None = None,
                     progress: Callable[[ServiceStatus], None] | None = None,
-                    timeout_s: float = 240.0, lockstep: bool = True) -> dict[str, Any]:
+                    timeout_s: float = 240.0, lockstep: bool = True,
+                    sim_args: tuple[str, ...] = ()) -> dict[str, Any]:
     """One trial (walk end and sway from `seed`; click noise from `seed`); writes `out_dir`
-    (a `report.write_report` folder plus `atlas.json`) and returns its summary."""
+    (a `report.write_report` folder plus `atlas.json`) and returns its summary. `sim_args`:
+    e.g. `--perturb FILE`."""
     from qpservo_sim.world import World
 
     scenario = scenario or SCENARIOS["atlas-walk"]
@@ -238,11 +193,10 @@ def run_atlas_trial(seed: int, out_dir: Path, random_start: bool = False, scenar
     q_min, q_max = world.q_min.copy(), world.q_max.copy()
     width, height = world.camera_models()[0].width, world.camera_models()[0].height
     world.close()
-    log = AtlasTruthLog()
     record = run_scenario(scenario, seed=seed, timeout_s=timeout_s, lockstep=lockstep, log_dir=out_dir / "logs",
-                          progress=progress, on_truth=log)
+                          progress=progress, sim_args=sim_args)
     summary = write_report(record, out_dir)
-    metrics = atlas_metrics(record, log, scenario.hold_s, q_min, q_max, width, height)
+    metrics = atlas_metrics(record, scenario.hold_s, q_min, q_max, width, height)
     failures = ([] if record.finished else [f"did not finish: {record.failure}"]) + check_atlas(metrics)
     result = {"scenario": scenario.name, "seed": seed, "start_q": start_q, "atlas": metrics,
               "report": summary, "failures": failures, "passed": not failures, "folder": str(out_dir)}

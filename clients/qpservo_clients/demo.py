@@ -3,6 +3,8 @@
 Starts a router on a free loopback port, the sim (lockstep by default, so the run is
 the same on any machine), the service and a scripted user that clicks the scene's
 marker in both images; shows progress; ends with a report folder (`--out`).
+`--realistic` (the shipped profile, `qpservo_sim/perturbations/realistic.toml`) or
+`--perturb FILE` runs it in a world that is not the controller's model.
 """
 
 from __future__ import annotations
@@ -29,6 +31,18 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--seed", type=int, default=0, help="click-noise seed (default 0)")
     parser.add_argument("--realtime", action="store_true", help="run the sim in real time instead of lockstep")
     parser.add_argument("--timeout", type=float, default=240.0, help="give up after this many seconds (default 240)")
+    world = parser.add_mutually_exclusive_group()
+    world.add_argument("--realistic", action="store_true",
+                       help="the shipped realistic world: calibration, kinematic, image, joint-state and "
+                            "transport errors the controller is not told about")
+    world.add_argument("--perturb", metavar="FILE", help="a perturbation TOML for the sim (`qpservo sim --perturb`)")
+
+
+def perturb_args(args: argparse.Namespace) -> tuple[str, ...]:
+    """The sim's `--perturb` arguments for `--realistic` / `--perturb FILE` (none: ideal)."""
+    if getattr(args, "realistic", False):
+        return ("--perturb", "realistic")
+    return ("--perturb", str(Path(args.perturb).resolve())) if getattr(args, "perturb", None) else ()
 
 
 def run(args: argparse.Namespace) -> int:
@@ -43,7 +57,7 @@ def run(args: argparse.Namespace) -> int:
 
     if scenario.robot == "atlas":  # Table V: the error over the hold, measured and true
         trial = run_atlas_trial(args.seed, out, scenario=scenario, progress=progress, timeout_s=args.timeout,
-                                lockstep=not args.realtime)
+                                lockstep=not args.realtime, sim_args=perturb_args(args))
         bar.close()
         section = report_section([trial], [])
         with (out / "report.md").open("a") as report:
@@ -54,7 +68,7 @@ def run(args: argparse.Namespace) -> int:
             print(f"demo did not succeed: {'; '.join(trial['failures'])}", file=sys.stderr)
         return 0 if trial["passed"] else 1
     record = run_scenario(scenario, seed=args.seed, timeout_s=args.timeout, lockstep=not args.realtime,
-                          log_dir=out / "logs", progress=progress)
+                          sim_args=perturb_args(args), log_dir=out / "logs", progress=progress)
     bar.close()
     summary = write_report(record, out)
     print("\n".join([*TABLE_HEADER, *table_rows(summary)]))

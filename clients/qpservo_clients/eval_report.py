@@ -1,8 +1,10 @@
 """`qpservo eval`'s report.md: the paper's Tables I-IV side by side with ours, the figures,
 the calibration study table and plot, and every threshold check, as measured.
 
-Ours per paper row: mean (max) over the trials (click-noise seeds) of the final error of
-the matching target, per image, and that error as % of the starting error.
+Ours per paper row: mean (max) over the trials (click-noise seeds) of the TRUE error of the
+matching target (sim truth, mean over the hold after arrival), per image, and that error as
+% of the measured starting error. The service's measured error at arrival (its stopping
+rule) is in the trial table, labelled as measured.
 """
 
 from __future__ import annotations
@@ -16,6 +18,7 @@ import numpy as np
 
 from qpservo_clients.calibration_study import IBVS_MAX_ERROR_MM, METHODS, aggregate, markdown_table
 from qpservo_clients.paper_reference import PAPER_ROWS, TABLE_TITLES, PaperRow
+from qpservo_clients.report import lr_cell
 
 
 def _ours(row: PaperRow, trials: list[dict[str, Any]]) -> tuple[str, str, str, str, int]:
@@ -27,11 +30,11 @@ def _ours(row: PaperRow, trials: list[dict[str, Any]]) -> tuple[str, str, str, s
         for t in trial["targets"]:
             if t["label"] != row.target_label or "final_error_px" not in t:
                 continue
-            if row.unit == "px":
-                final, start = t["final_error_px"], t["start_error_px"]
-            else:
-                final = [abs(a) for a in t["final_angle_error_deg"]]
-                start = [abs(a) for a in t["start_angle_error_deg"]]
+            true = t.get("true_error_px") if row.unit == "px" else t.get("true_angle_error_deg")
+            if true is None:
+                continue
+            final = true["mean"]
+            start = t["start_error_px"] if row.unit == "px" else [abs(a) for a in t["start_angle_error_deg"]]
             values.append([*final, *(100.0 * f / s if s > 0 else np.nan for f, s in zip(final, start, strict=True))])
     if not values:
         return "-", "-", "-", "-", 0
@@ -58,9 +61,10 @@ def paper_tables(trials: list[dict[str, Any]]) -> list[str]:
 
 
 def trial_table(trials: list[dict[str, Any]]) -> list[str]:
-    lines = ["| trial | target | reached | final L / R [px] | % of start L / R | angle L / R [deg] "
-             "| time [s] | TCP vs goal [mm] | min joint margin [rad] (joint) | grasp |",
-             "|---|---|---|---|---|---|---|---|---|---|"]
+    lines = ["| trial | target | reached | TRUE mean L / R [px] | TRUE max L / R [px] | hold [s] "
+             "| measured at arrival L / R [px] | TRUE angle L / R [deg] | time [s] | TCP vs goal [mm] "
+             "| min joint margin [rad] (joint) | grasp |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for trial in trials:
         grasp = trial.get("grasp")
         held = "-" if grasp is None else ("held" if grasp["held"] else "**not held**") + \
@@ -68,17 +72,18 @@ def trial_table(trials: list[dict[str, Any]]) -> list[str]:
         for t in trial["targets"]:
             name = f"{trial['scenario']} s{trial['seed']}"
             if "final_error_px" not in t:
-                lines.append(f"| {name} | {t['id']} | not started | | | | | | | |")
+                lines.append(f"| {name} | {t['id']} | not started | | | | | | | | | |")
                 continue
-            fe, pct = t["final_error_px"], t["final_error_pct"]
-            ang = t["final_angle_error_deg"]
-            angle = f"{abs(ang[0]):.2f} / {abs(ang[1]):.2f}" if ang[0] is not None else "-"
+            true, ang = t.get("true_error_px"), t.get("true_angle_error_deg")
             ttc = f"{t['time_to_converge_s']:.2f}" if t["time_to_converge_s"] is not None else "-"
             tcp = f"{t['tcp_error_mm']:.1f}" if t.get("tcp_error_mm") is not None else "-"
+            hold = f"{t['hold_s']:.2f}" if t.get("hold_s") is not None else "-"
             margin = (f"{t['joint_margin_rad']:.3f} ({t['joint_margin_joint']})"
                       if t.get("joint_margin_rad") is not None else "-")
-            lines.append(f"| {name} | {t['id']} | {'yes' if t['reached'] else '**no**'} | {fe[0]:.2f} / {fe[1]:.2f} "
-                         f"| {pct[0]:.1f}% / {pct[1]:.1f}% | {angle} | {ttc} | {tcp} | {margin} | {held} |")
+            lines.append(f"| {name} | {t['id']} | {'yes' if t['reached'] else '**no**'} "
+                         f"| {lr_cell(true['mean'] if true else None)} | {lr_cell(true['max'] if true else None)} "
+                         f"| {hold} | {lr_cell(t['final_error_px'])} | {lr_cell(ang['mean'] if ang else None)} | {ttc} "
+                         f"| {tcp} | {margin} | {held} |")
     return lines
 
 
@@ -111,8 +116,11 @@ def write(out_dir: Path, trials: list[dict[str, Any]], study: list[dict[str, Any
         "# qpservo eval: the seed paper's Panda experiments (IV B-D) and a calibration-error study", "",
         f"Settings: {settings}. Every trial runs in lockstep through the real router, sim and service "
         "(`qpservo_clients.scripted.run_scenario`); clicks are the true marker projections plus click noise "
-        "(sigma 0.7 px). SSE = final image error of that target, per image; ours: mean (max) over trials.", "",
-        f"**Paper trials passing every threshold (<= 2 px per image, <= 2 deg, grasp held): "
+        "(sigma 0.7 px). Ours = the TRUE image error of that target (sim truth: true fingertip-centre pixel vs "
+        "the click, mean over the 1 s hold after arrival or until the next target starts), per image: mean (max) "
+        "over trials. The paper's numbers are its tracker's (measured).", "",
+        f"**Paper trials passing every threshold (true error <= 2 px per image, <= 2 deg, grasp held, joint "
+        f"margin kept): "
         f"{passed} / {len(trials)}.**",
         "",
     ]

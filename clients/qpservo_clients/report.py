@@ -1,7 +1,12 @@
 """Turn a `RunRecord` into the paper's figures and table row: a report folder.
 
-    DIR/results.json            per target: start/final error per camera [px, deg], % of start,
-                                time to converge [s], whether the grasped object was lifted
+    DIR/results.json            per target: the TRUE error over the hold after arrival
+                                (`true_error_px` {mean, std, max} per image, from sim truth:
+                                `qpservo_clients.truth_frames`) and the service's own over the
+                                same frames (`measured_error_px`); the measured start/final
+                                error per camera [px, deg] (`final_error_px`: the frame the
+                                stopping rule fired on), % of start, time to converge [s],
+                                whether the grasped object was lifted
     DIR/error_over_time.png     image error per camera over time (paper Fig. 4, 6, 8)
     DIR/<target>_start.png      both views at the start, features and error vectors drawn
     DIR/<target>_end.png        ... and at arrival (paper Fig. 2, 11)
@@ -11,8 +16,6 @@
 from __future__ import annotations
 
 import json
-import math
-from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -26,16 +29,54 @@ from qpservo.perception.gripper import DetectorParams, detect_gripper, detector_
 from qpservo.perception.overlay import draw_stereo, save_png
 from qpservo.robot import RobotSpec
 from qpservo_clients.scripted import RunRecord, Snapshot, TargetRecord
+from qpservo_clients.truth_frames import (
+    REACHED_STATES,
+    hold_window,
+    measured_hold_error,
+    per_camera_errors,
+    stats,
+    true_angle_error_deg,
+    true_hold_error,
+)
 
-REACHED_STATES = ("converged", "grasping")
+HOLD_S = 1.0
+"""The hold after arrival the true error is measured over [s of sim time] (shorter when the
+service moves on to the next target earlier)."""
+CAMERAS_MOVE_M = 1e-3
+"""A camera whose true pose changed this much over the run rides on the robot [m]."""
 
 
-def per_camera_errors(error: Sequence[float]) -> tuple[list[float], list[float | None]]:
-    """Point error norms [px] and angle errors [deg] (None without angles) per camera."""
-    per = 3 if len(error) == 6 else 2
-    norms = [math.hypot(error[i * per], error[i * per + 1]) for i in range(2)]
-    angles: list[float | None] = [error[i * 3 + 2] if per == 3 else None for i in range(2)]
-    return norms, angles
+def cameras_move(record: RunRecord) -> bool:
+    """The true cameras moved during the run (a head's): clicks then ride with the object."""
+    a, b = (np.asarray(t["cameras"]["left"]["T_world_camera"], float) for t in (record.truth_start, record.truth_end))
+    return bool(np.linalg.norm(a[:3, 3] - b[:3, 3]) > CAMERAS_MOVE_M)
+
+
+def hold_metrics(record: RunRecord, target: TargetRecord, hold_s: float = HOLD_S) -> dict[str, Any]:
+    """The true and the measured error of `target` over its hold (empty: not reached):
+    `true_error_px`, `measured_error_px`, `true_angle_error_deg` (with an angle), `arrival_s`,
+    `hold_s`, `true_error_at_arrival_px`. The reference is the click (fixed cameras) or the clicked
+    object's true marker plus the click's offset from it (`cameras_move`)."""
+    window = hold_window(record.statuses, target.id, hold_s)
+    if window is None:
+        return {}
+    t0, t1 = window
+    frames = record.truth.between(t0, t1)
+    click = np.array([target.left_px, target.right_px], float)
+    if cameras_move(record):
+        marker_px = record.truth_start["objects"][target.step.target]["marker_px"]
+        marker0 = np.array([marker_px[s] for s in ("left", "right")])
+        err = true_hold_error(frames, marker=target.step.target, offset=click - marker0)
+    else:
+        err = true_hold_error(frames, reference=click)
+    measured = measured_hold_error(record.statuses, target.id, t0, t1)
+    out: dict[str, Any] = {"arrival_s": t0, "hold_s": t1 - t0, "hold_frames": len(err),
+                           "true_error_px": stats(err) if len(err) else None,
+                           "true_error_at_arrival_px": err[0].tolist() if len(err) else None,
+                           "measured_error_px": stats(measured) if len(measured) else None}
+    if target.step.angle_deg is not None and len(err):
+        out["true_angle_error_deg"] = stats(np.abs(true_angle_error_deg(frames, target.step.angle_deg)))
+    return out
 
 
 def target_metrics(record: RunRecord, target: TargetRecord) -> dict[str, Any]:
@@ -59,6 +100,7 @@ def target_metrics(record: RunRecord, target: TargetRecord) -> dict[str, Any]:
         final_angle_error_deg=final_angles,
         time_to_converge_s=(reached[0].frame_stamp or t0) - t0 if reached else None,
         final_state=mine[-1].state,
+        **hold_metrics(record, target),
     )
     return result
 
@@ -127,24 +169,32 @@ def draw_snapshot(record: RunRecord, snapshot: Snapshot, target: TargetRecord, p
     save_png(str(path), draw_stereo(images, detections, (np.array(left), np.array(right))))
 
 
+def lr_cell(values: list[float] | None, fmt: str = ".2f") -> str:
+    """A table cell `left / right` ("-" for None)."""
+    return "-" if values is None else f"{values[0]:{fmt}} / {values[1]:{fmt}}"
+
+
 def table_rows(summary: dict[str, Any]) -> list[str]:
-    """Markdown rows in the paper's form: SSE [px] and % of the starting error per image."""
+    """Markdown rows in the paper's form: the TRUE error over the hold (mean, max) per image,
+    then the service's measured error at arrival and its % of the measured start."""
     rows = []
     for t in summary["targets"]:
         if "final_error_px" not in t:
-            rows.append(f"| {summary['scenario']} | {t['id']} | not started | | | | |")
+            rows.append(f"| {summary['scenario']} | {t['id']} | not started | | | | | |")
             continue
-        fe, pct = t["final_error_px"], t["final_error_pct"]
-        ang = t["final_angle_error_deg"]
-        angle = f"{abs(ang[0]):.1f} / {abs(ang[1]):.1f}" if ang[0] is not None else "-"
+        true = t.get("true_error_px")
+        ang = t.get("true_angle_error_deg")
         ttc = f"{t['time_to_converge_s']:.1f}" if t["time_to_converge_s"] is not None else "not reached"
-        rows.append(f"| {summary['scenario']} | {t['id']} | {fe[0]:.2f} | {fe[1]:.2f} | {pct[0]:.1f}% | "
-                    f"{pct[1]:.1f}% | {angle} | {ttc} |")
+        rows.append(f"| {summary['scenario']} | {t['id']} | {lr_cell(true['mean'] if true else None)} "
+                    f"| {lr_cell(true['max'] if true else None)} | {lr_cell(t['final_error_px'])} "
+                    f"| {lr_cell(t['final_error_pct'], '.1f')} | {lr_cell(ang['mean'] if ang else None, '.1f')} "
+                    f"| {ttc} |")
     return rows
 
 
 TABLE_HEADER = [
-    "| scenario | target | left SSE [px] | right SSE [px] | left % | right % | angle SSE L/R [deg] | time [s] |",
+    "| scenario | target | TRUE error mean L / R [px] | TRUE max L / R [px] | measured at arrival L / R [px] "
+    "| measured % of start L / R | TRUE angle L / R [deg] | time [s] |",
     "|---|---|---|---|---|---|---|---|",
 ]
 
@@ -169,6 +219,10 @@ def write_report(record: RunRecord, out_dir: Path) -> dict[str, Any]:
         "",
         f"Scene `{record.scenario.scene}`, robot `{record.scenario.robot}`. "
         + ("Finished." if record.finished else f"**Did not finish:** {record.failure}"),
+        "",
+        f"TRUE: from sim truth, the true fingertip-centre pixel against the click over the {HOLD_S:g} s "
+        "hold after arrival (shorter when the next target starts first). Measured: what the service saw on "
+        "the frame its stopping rule fired.",
         "",
         *TABLE_HEADER,
         *table_rows(summary),

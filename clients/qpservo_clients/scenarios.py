@@ -55,6 +55,10 @@ down. Straight from the start pose, the fingers come in sideways and low and the
 finger hits the object (ball-3's ball, the pitcher's rim) before the hand is over it."""
 
 
+PANDA_HOLD_S = 1.0
+"""The Panda runs go on this long after the last target [s of sim time]: its true error is
+measured over a 1 s hold (`report.HOLD_S`)."""
+
 ATLAS_PRE_GRASP_M = 0.06
 """Atlas's pre-grasp: a click this far above the ball first [m]."""
 
@@ -78,14 +82,14 @@ SCENARIOS: dict[str, Scenario] = {
     **{
         f"panda-ball{suffix}": Scenario(
             f"panda-ball{suffix}", "panda", f"ball-{trial}", _pick_and_lift("ball", 0.15),
-            f"Table I, trial {trial}", lifted="ball",
+            f"Table I, trial {trial}", lifted="ball", hold_s=PANDA_HOLD_S,
         )
         for trial, suffix in ((1, ""), (2, "-2"), (3, "-3"))
     },
     **{
         f"panda-pitcher-{trial}": Scenario(
             f"panda-pitcher-{trial}", "panda", f"pitcher-{trial}", _pick_and_lift("pitcher", 0.07),
-            f"Table II, trial {trial}", lifted="pitcher", lift_check_m=0.04,
+            f"Table II, trial {trial}", lifted="pitcher", lift_check_m=0.04, hold_s=PANDA_HOLD_S,
         )
         for trial in (1, 2)
     },
@@ -103,7 +107,7 @@ SCENARIOS: dict[str, Scenario] = {
             Step("place_spot", angle_deg=45.0, lift_m=0.13, label="carry"),
             Step("place_spot", angle_deg=90.0, lift_m=0.11, on_arrival="open", label="place"),
         ),
-        "Tables III and IV",
+        "Tables III and IV", hold_s=PANDA_HOLD_S,
     ),
     # Atlas walks five steps to the table (its head cameras move with it), then the user
     # clicks the ball; the arm keeps following it while the body sways (Table V's SSE).

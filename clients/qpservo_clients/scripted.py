@@ -24,6 +24,7 @@ from qpservo.messages import ServiceStatus, decode_camera_info, decode_image
 from qpservo_clients.client import ServoClient, ServoTimeoutError
 from qpservo_clients.launch import Stack
 from qpservo_clients.scenarios import Scenario, Step
+from qpservo_clients.truth_frames import TruthFrames
 
 CLICK_NOISE_PX = 0.7
 """Standard deviation of a person's click [px] (clipped to 1.5 px)."""
@@ -71,6 +72,8 @@ class RunRecord:
     finished: bool
     failure: str | None = None
     extra: dict[str, Any] = field(default_factory=dict)
+    truth: TruthFrames = field(default_factory=TruthFrames)
+    """Every `sim/truth` frame of the run."""
 
 
 class _Latest:
@@ -80,6 +83,7 @@ class _Latest:
                  on_truth: Callable[[dict[str, Any]], None] | None = None) -> None:
         self.lock = threading.Lock()
         self.on_truth = on_truth
+        self.frames = TruthFrames()
         self.truth: dict[str, Any] | None = None
         self.images: dict[str, dict[int, tuple[bytes, bytes]]] = {"left": {}, "right": {}}
         self._subs = [session.declare_subscriber(f"{ns}/sim/truth", self._on_truth)]
@@ -90,6 +94,7 @@ class _Latest:
         truth = json.loads(sample.payload.to_bytes())
         with self.lock:
             self.truth = truth
+        self.frames(truth)
         if self.on_truth is not None:
             self.on_truth(truth)
 
@@ -120,21 +125,24 @@ class _Latest:
             sub.undeclare()
 
 
-def click_pixels(truth: dict[str, Any], cameras: Sequence[PinholeCamera], step: Step,
-                 rng: np.random.Generator) -> tuple[list[float], list[float]]:
-    """Where a person would click for `step`: the marker (raised by `lift_m`) in each image.
+def truth_cameras(truth: dict[str, Any]) -> tuple[PinholeCamera, PinholeCamera]:
+    """The TRUE (left, right) cameras of a `sim/truth`, as they are now: posed in the world
+    (`cameras.*.T_world_camera`), their true `K` and lens `D` (whatever the sim publishes)."""
+    left, right = (PinholeCamera(int(c["width"]), int(c["height"]), c["K"], c["D"], "world",
+                                 np.asarray(c["T_world_camera"], dtype=float))
+                   for c in (truth["cameras"][side] for side in ("left", "right")))
+    return left, right
 
-    Cameras fixed in the world project the point themselves; cameras riding on the robot
-    (parent frame not `world`, e.g. Atlas's head) project it from where the truth says
-    they are now (`cameras.*.T_world_camera`; intrinsics are never perturbed).
-    """
+
+def click_pixels(truth: dict[str, Any], step: Step, rng: np.random.Generator) -> tuple[list[float], list[float]]:
+    """Where a person would click for `step`: the marker (raised by `lift_m`) in each image,
+    where the TRUE camera shows it now (lens included; `truth_cameras`), plus click noise."""
     marker = np.asarray(truth["objects"][step.target]["marker_world"], dtype=float)
     point = marker + np.array([0.0, 0.0, step.lift_m])
     clicks = []
-    for side, camera in zip(("left", "right"), cameras, strict=True):
-        T = camera.T_parent_cam if camera.parent_frame == "world" else np.asarray(
-            truth["cameras"][side]["T_world_camera"], dtype=float)
-        px = camera.project(T[:3, :3].T @ (point - T[:3, 3]))
+    for camera in truth_cameras(truth):
+        T = camera.T_parent_cam
+        px = camera.distort_pixels(camera.project(T[:3, :3].T @ (point - T[:3, 3])))[0]
         noise = np.clip(rng.normal(0.0, CLICK_NOISE_PX, 2), -1.5, 1.5)
         clicks.append((px + noise).tolist())
     return clicks[0], clicks[1]
@@ -168,8 +176,9 @@ def run_scenario(
 ) -> RunRecord:
     """Run `scenario` end to end through real processes and return what happened.
 
-    Clicks are made on the TRUE images (the scene's true cameras), whatever camera model
-    the sim publishes (`--calib-error-*` in `sim_args`). `on_truth` sees every `sim/truth`.
+    Clicks are made on the TRUE images (the true cameras of `sim/truth`), whatever camera
+    model the sim publishes (`--perturb`, `--calib-error-*` in `sim_args`). `on_truth` sees
+    every `sim/truth`; the record keeps them all (`RunRecord.truth`).
     """
     rng = np.random.default_rng(seed)
     name = scenario.robot
@@ -205,14 +214,13 @@ def _drive(scenario: Scenario, stack: Stack, client: ServoClient, latest: _Lates
     _wait(stack, lambda: latest.truth is not None and latest.pair() is not None, 60.0, "the sim's first frame")
     _wait(stack, partial(client.in_state, "idle"), 60.0, "the service")
     query_cameras(client.session, ns, 10.0)  # the service's model is up
-    cameras = true_cameras(scenario.scene)  # a person clicks on what the images show
     if scenario.wait_for_phase is not None:
         _wait_for_phase(stack, latest, scenario.wait_for_phase, scenario.settle_s, timeout_s)
     assert latest.truth is not None
     truth_start = latest.truth
     targets = []
     for k, step in enumerate(scenario.steps):
-        left, right = click_pixels(truth_start, cameras, step, rng)
+        left, right = click_pixels(truth_start, step, rng)  # a person clicks on what the images show
         mode = "replace" if k == 0 else "queue"
         target_id = client.send_target((left[0], left[1]), (right[0], right[1]), step.angle_deg, mode,
                                        step.on_arrival, target_id=f"{k}-{step.label or step.target}")
@@ -239,7 +247,8 @@ def _drive(scenario: Scenario, stack: Stack, client: ServoClient, latest: _Lates
     except ServoTimeoutError as exc:
         failure = str(exc)
     truth_end = latest.truth or truth_start
-    return RunRecord(scenario, targets, list(statuses), truth_start, truth_end, 30.0, failure is None, failure)
+    return RunRecord(scenario, targets, list(statuses), truth_start, truth_end, 30.0, failure is None, failure,
+                     truth=latest.frames)
 
 
 def _sim_time(latest: _Latest) -> float:

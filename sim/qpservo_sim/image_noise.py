@@ -36,8 +36,8 @@ class ImageDegradation:
             if not self._seeded:
                 cv2.setRNGSeed(self._seed)
                 self._seeded = True
-            if self._noise is None or self._noise.shape != image.shape:
-                self._noise = np.empty(image.shape, np.int16)
-            cv2.randn(self._noise, 0.0, self.errors.noise_std)
-            cv2.add(image, self._noise, dst=image, dtype=cv2.CV_8U)
+            if self._noise is None or self._noise.size != image.size:  # one channel: every value drawn
+                self._noise = np.empty((image.shape[0], image.size // image.shape[0]), np.int16)
+            cv2.randn(self._noise, np.zeros(1), np.full(1, self.errors.noise_std))
+            cv2.add(image, self._noise.reshape(image.shape), dst=image, dtype=cv2.CV_8U)
         return image

@@ -7,9 +7,11 @@ INTERFACE `sim/truth` without `seq`, at the world's sim time `stamp` [s]:
     objects.{name}          `pos` of the object body, `marker_world`, `marker_px`
     cameras.{side}          the TRUE cameras: `T_world_camera`, the optical frame now
                             (4x4, [m]), `K` (3x3 [px]) and `D` (the true lens, OpenCV's
-                            [k1, k2, p1, p2, k3]), whatever the published camera info says
+                            [k1, k2, p1, p2, k3]), whatever the published camera info
+                            says; and their `width`, `height` [px]
 
-and the extensions `fingertips.{site}: {world, px}` (the fingertip marker sites) and,
+and the extensions `fingertips.{site}: {world, px}` (the fingertip marker sites),
+`joint_offsets_rad.{joint}` (a perturbed world's encoder zero errors, if any) and,
 for a scripted body, `body: {phase, walk_end_s, base_pos, base_quat}` (phase
 `waiting`, `walking` or `standing`). Pixels `{side: [u, v]}` list only the cameras
 that see the point in front, where the true lens shows it (`StereoRig.project`).
@@ -43,6 +45,8 @@ def ground_truth(world: World) -> dict[str, Any]:
             "marker_px": project(marker),
         }
     extra: dict[str, Any] = {}
+    if world.joint_offsets_rad.any():  # the encoder zero errors the published joint state carries
+        extra["joint_offsets_rad"] = dict(zip(world.arm_joints, world.joint_offsets_rad.tolist(), strict=True))
     pose = world.body_pose()
     if pose is not None and world.motion is not None:
         extra["body"] = {"phase": pose.phase, "walk_end_s": world.motion.spec.walk_end_s,
@@ -56,6 +60,6 @@ def ground_truth(world: World) -> dict[str, Any]:
         "fingertips": fingertips,
         "objects": objects,
         "cameras": {name: {"T_world_camera": world.stereo.T_world_cam(name).tolist(), "K": cam.K.tolist(),
-                           "D": cam.D.tolist()}
+                           "D": cam.D.tolist(), "width": cam.width, "height": cam.height}
                     for name, cam in zip(STEREO, world.camera_models(), strict=True)},
     }

@@ -132,8 +132,8 @@ class _Robot:
             while not self.client.in_state("idle"):  # service up, camera info known
                 self._publish_frame()
                 time.sleep(0.05)
-            truth, cams = self.world.truth(), self.world.camera_models()
-            goals = [click_pixels(truth, cams, Step("ball", lift_m=lift), np.random.default_rng(0))
+            truth = self.world.truth()
+            goals = [click_pixels(truth, Step("ball", lift_m=lift), np.random.default_rng(0))
                      for lift in (0.2, 0.08)]
             goal = 0
             self.client.send_target(*(tuple(p) for p in goals[goal]))  # type: ignore[arg-type]
