@@ -36,4 +36,4 @@ def test_atlas_never_loses_the_gripper_nor_leaves_the_joint_ranges(trial: dict) 
     m = trial["atlas"]
     assert m["frames"] >= 60
     assert m["in_view"] and m["feature_lost_frames"] == 0
-    assert m["joint_margin_rad"] >= 0.0
+    assert m["joint_margin_rad"] >= m["required_margin_rad"]  # the configured margin (true q)

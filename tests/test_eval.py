@@ -1,7 +1,7 @@
 """`qpservo eval --quick` end to end (real router, sim, service): the issue's thresholds.
 
-One trial per paper scene must reach <= 2 px per image and <= 2 degrees with the grasp
-held; in the calibration study stereo IBVS stays within 5 mm of the clicked point at
+One trial per paper scene must reach a TRUE error (sim truth, over the hold) <= 2 px per
+image and <= 2 degrees with the grasp held and the configured joint margin kept; in the calibration study stereo IBVS stays within 5 mm of the clicked point at
 2 cm / 2 deg of calibration error while the position-based baseline's error grows.
 """
 
@@ -50,8 +50,10 @@ def test_every_paper_trial_meets_the_thresholds(quick_eval: tuple[int, dict[str,
     for trial in trials:
         assert check_trial(trial) == [], trial["failures"]
         for target in trial["targets"]:
-            assert max(target["final_error_px"]) <= 2.0
-            assert target["joint_margin_rad"] is not None and target["joint_margin_rad"] >= 0.0
+            assert max(target["final_error_px"]) <= 2.0  # measured: the stopping rule
+            assert max(target["true_error_px"]["mean"]) <= 2.0  # true (sim truth), over the hold
+            assert target["joint_margin_rad"] is not None
+            assert target["joint_margin_rad"] >= trial["required_margin_rad"]  # the configured margin
 
 
 @pytest.mark.slow

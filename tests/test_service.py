@@ -31,7 +31,8 @@ def test_demo_grasps_and_lifts_the_ball() -> None:
     assert record.finished, record.failure
     for target in summary["targets"]:
         assert target["reached"]
-        assert max(target["final_error_px"]) <= 2.0
+        assert max(target["final_error_px"]) <= 2.0  # measured: the stopping rule
+        assert max(target["true_error_px"]["mean"]) <= 2.0  # true (sim truth), over the hold
     assert summary["lift"]["held"] and summary["lift"]["rise_m"] > 0.1
 
 
@@ -49,6 +50,7 @@ def test_queued_targets_are_visited_in_order() -> None:
     assert {s.queue_ids for s in servoing if s.target_id == "1-low"} == {()}
     for target in results(record)["targets"]:
         assert target["reached"] and max(target["final_error_px"]) <= 2.0
+        assert max(target["true_error_px"]["mean"]) <= 2.0
 
 
 def test_the_status_after_the_last_arrival_of_an_angle_target_is_in_degrees() -> None:

@@ -19,9 +19,12 @@ draws the walk's end point and the sway. Per image, over the frames after the cl
                  drawn| over the hold [deg] (reported; the issue's thresholds are pixels)
     in_view      both fingertips' true projections inside both images on every frame
     joint margin min over frames and arm joints of the distance to the joint range [rad]
+                 (true q), and which joint; it must be at least `required_margin_rad`
+                 (`evaluation.required_margin_rad`: the configured margin less the
+                 encoder zero errors of a perturbed world)
 
-`check_atlas` applies issue #7's thresholds: reached, SSE max <= 3 px per image, never
-out of view or feature_lost, never outside the joint ranges.
+`check_atlas` applies issue #7's thresholds: reached, TRUE SSE max <= 3 px per image, never
+out of view or feature_lost, the configured joint margin kept.
 """
 
 from __future__ import annotations
@@ -36,6 +39,7 @@ from typing import Any
 import numpy as np
 
 from qpservo.messages import ServiceStatus
+from qpservo_clients.evaluation import required_margin_rad
 from qpservo_clients.report import hold_metrics, write_report
 from qpservo_clients.scenarios import SCENARIOS, Scenario
 from qpservo_clients.scripted import RunRecord, run_scenario
@@ -124,11 +128,14 @@ def atlas_metrics(record: RunRecord, hold_s: float, q_min: np.ndarray, q_max: np
     offset = np.array([target.left_px, target.right_px], float) - marker0
     frames = record.truth.between(t_click, float(record.truth_end["stamp"]))
     q = np.array([f.q[: len(q_min)] for f in frames]) if frames else np.zeros((0, len(q_min)))
+    margins = np.minimum(q - q_min, q_max - q)
     out.update(
         click_offset_px=np.linalg.norm(offset, axis=1).tolist(),
         in_view=all(_in_view(f, width, height) for f in frames),
         feature_lost_frames=sum(1 for s in record.statuses if s.reason == "feature_lost"),
-        joint_margin_rad=float(np.minimum(q - q_min, q_max - q).min()) if len(q) else None,
+        joint_margin_rad=float(margins.min()) if len(q) else None,
+        joint_margin_joint=int(np.unravel_index(int(np.argmin(margins)), margins.shape)[1]) if len(q) else None,
+        required_margin_rad=required_margin_rad(record.scenario.robot, record.truth_start),
         frames=len(frames),
     )
     f0 = frames[0] if frames else None
@@ -169,9 +176,10 @@ def check_atlas(metrics: dict[str, Any]) -> list[str]:
         failures.append(f"SSE max {max(metrics['error_px']['max']):.2f} px > {MAX_SSE_PX}")
     if not metrics.get("in_view", False) or metrics.get("feature_lost_frames", 0):
         failures.append(f"gripper left the view (feature_lost frames: {metrics.get('feature_lost_frames')})")
-    margin = metrics.get("joint_margin_rad")
-    if margin is None or margin < 0.0:
-        failures.append(f"outside the joint ranges (margin {margin} rad)")
+    margin, required = metrics.get("joint_margin_rad"), metrics.get("required_margin_rad", 0.0)
+    if margin is None or margin < required:
+        failures.append(f"joint margin {margin if margin is None else round(margin, 4)} rad (arm joint "
+                        f"{metrics.get('joint_margin_joint')}) < {required:.3f} required")
     return failures
 
 
@@ -253,6 +261,8 @@ def random_starts_summary(results: list[dict[str, Any]]) -> dict[str, Any]:
         "always_in_view": sum(bool(m.get("in_view")) and not m.get("feature_lost_frames") for m in metrics),
         "within_joint_ranges": sum(m.get("joint_margin_rad") is not None and m["joint_margin_rad"] >= 0.0
                                    for m in metrics),
+        "kept_joint_margin": sum(m.get("joint_margin_rad") is not None
+                                 and m["joint_margin_rad"] >= m.get("required_margin_rad", 0.0) for m in metrics),
         "worst_sse_max_px": max((max(m["error_px"]["max"]) for m in metrics if m.get("reached")), default=None),
         "min_joint_margin_rad": min((m["joint_margin_rad"] for m in metrics if m.get("joint_margin_rad") is not None),
                                     default=None),

@@ -20,6 +20,7 @@ from qpservo_clients.atlas_eval import report_section, run_atlas_trial
 from qpservo_clients.report import TABLE_HEADER, table_rows, write_report
 from qpservo_clients.scenarios import SCENARIOS
 from qpservo_clients.scripted import run_scenario
+from qpservo_clients.world_args import add_world_arguments, perturb_args
 
 HELP = "run one of the paper's experiments end to end (router + sim + service + scripted client) with a report"
 
@@ -31,18 +32,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--seed", type=int, default=0, help="click-noise seed (default 0)")
     parser.add_argument("--realtime", action="store_true", help="run the sim in real time instead of lockstep")
     parser.add_argument("--timeout", type=float, default=240.0, help="give up after this many seconds (default 240)")
-    world = parser.add_mutually_exclusive_group()
-    world.add_argument("--realistic", action="store_true",
-                       help="the shipped realistic world: calibration, kinematic, image, joint-state and "
-                            "transport errors the controller is not told about")
-    world.add_argument("--perturb", metavar="FILE", help="a perturbation TOML for the sim (`qpservo sim --perturb`)")
-
-
-def perturb_args(args: argparse.Namespace) -> tuple[str, ...]:
-    """The sim's `--perturb` arguments for `--realistic` / `--perturb FILE` (none: ideal)."""
-    if getattr(args, "realistic", False):
-        return ("--perturb", "realistic")
-    return ("--perturb", str(Path(args.perturb).resolve())) if getattr(args, "perturb", None) else ()
+    add_world_arguments(parser)
 
 
 def run(args: argparse.Namespace) -> int:

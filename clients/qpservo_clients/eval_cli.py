@@ -9,6 +9,9 @@ plus Atlas walk-then-reach (IV-E, Table V: `atlas-walk` per seed and 20 random s
     DIR/atlas.json, DIR/atlas/   Atlas trials (qpservo_clients.atlas_eval), report section appended
 
 `--quick` (CI size): one trial per scene, study levels 0 and 2 cm / 2 deg, one seed.
+`--realistic` / `--perturb FILE` run the paper trials and Atlas in that world, `--realtime`
+with the sim in real time instead of lockstep. `--study robustness` runs only the
+robustness study (qpservo_clients.robustness_study: DIR/robustness/, its report).
 Exit code 0 when every paper trial passes its thresholds.
 """
 
@@ -24,8 +27,9 @@ from typing import Any
 from tqdm import tqdm
 
 from qpservo.messages import ServiceStatus
-from qpservo_clients import atlas_eval, calibration_study, eval_report
+from qpservo_clients import atlas_eval, calibration_study, eval_report, robustness_study
 from qpservo_clients.evaluation import PAPER_SCENARIOS, paper_trials
+from qpservo_clients.world_args import add_world_arguments, perturb_args, world_label
 
 HELP = "reproduce the paper's Panda experiments (Tables I-IV) and a calibration-error study, with a report"
 
@@ -44,6 +48,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="Atlas (Table V) random starting arm configurations and walk ends (default 20, "
                              "--quick: 2; 0 skips the random starts; the atlas-walk trials run --trials times)")
     parser.add_argument("--no-atlas", action="store_true", help="skip the Atlas walk-then-reach trials")
+    parser.add_argument("--realtime", action="store_true", help="the sim in real time instead of lockstep")
+    add_world_arguments(parser)
+    parser.add_argument("--study", choices=("robustness",),
+                        help="robustness: stereo IBVS vs PBVS vs pinv across each perturbation axis, lockstep and "
+                             "real time (alone: no paper trials)")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -51,6 +60,9 @@ def run(args: argparse.Namespace) -> int:
     if n < 1:
         print("qpservo eval: --trials must be >= 1", file=sys.stderr)
         return 2
+    if args.study == "robustness":
+        return robustness_study.run_cli(args.out, quick=args.quick, seeds=list(range(args.seed, args.seed + n)))
+    world = perturb_args(args)
     seeds = list(range(args.seed, args.seed + n))
     levels = calibration_study.QUICK_LEVELS if args.quick else calibration_study.FULL_LEVELS
     scenarios = tuple(args.scenarios)
@@ -69,7 +81,8 @@ def run(args: argparse.Namespace) -> int:
         bar.update(1)
 
     started = time.monotonic()
-    trials = paper_trials(out, seeds, scenarios, on_status=status, on_done=done)
+    trials = paper_trials(out, seeds, scenarios, on_status=status, on_done=done, sim_args=world,
+                          lockstep=not args.realtime)
     paper_s = time.monotonic() - started
     study = [] if args.no_calibration else calibration_study.run_study(out, levels, seeds, on_status=status,
                                                                        on_done=done)
@@ -77,7 +90,8 @@ def run(args: argparse.Namespace) -> int:
     if study:
         calibration_study.plot(study, out / "calibration_study.png")
     figures = {t["folder"]: sorted(str(p.relative_to(out)) for p in Path(t["folder"]).glob("*.png")) for t in trials}
-    settings = {"trials": n, "seeds": seeds, "quick": bool(args.quick), "calibration_levels_mm_deg": list(levels)}
+    settings = {"trials": n, "seeds": seeds, "quick": bool(args.quick), "calibration_levels_mm_deg": list(levels),
+                "world": world_label(args), "sim": "real time" if args.realtime else "lockstep"}
     timing = {"paper_trials_s": paper_s, "total_s": time.monotonic() - started}
     (out / "results.json").write_text(json.dumps(
         {"settings": settings, "timing": timing, "trials": trials, "calibration_study": study,
@@ -85,7 +99,7 @@ def run(args: argparse.Namespace) -> int:
     report = eval_report.write(out, trials, study, {**settings, "wall time [s]": round(timing["total_s"])}, figures)
     atlas_ok = True
     if not args.no_atlas:
-        atlas_ok = _atlas(out, seeds, 2 if args.quick else args.atlas_starts, report)
+        atlas_ok = _atlas(out, seeds, 2 if args.quick else args.atlas_starts, report, world, not args.realtime)
     for t in trials:
         print(f"{t['scenario']} s{t['seed']}: {'PASS' if t['passed'] else 'FAIL ' + '; '.join(t['failures'])}")
     if study:
@@ -94,13 +108,15 @@ def run(args: argparse.Namespace) -> int:
     return 0 if all(t["passed"] for t in trials) and atlas_ok else 1
 
 
-def _atlas(out: Path, seeds: list[int], n_starts: int, report: Path) -> bool:
+def _atlas(out: Path, seeds: list[int], n_starts: int, report: Path, sim_args: tuple[str, ...] = (),
+           lockstep: bool = True) -> bool:
     """Atlas trials (qpservo_clients.atlas_eval): `atlas-walk` once per seed, then `n_starts`
     random starts; appends the Table V section to `report` and writes `out/atlas.json`.
     Passes when every fixed-start trial passes and >= 95 % of the random starts converge,
     all in view and within the joint ranges."""
     started = time.monotonic()
-    fixed = [atlas_eval.run_atlas_trial(s, out / "atlas" / f"atlas-walk-s{s}") for s in seeds]
+    fixed = [atlas_eval.run_atlas_trial(s, out / "atlas" / f"atlas-walk-s{s}", sim_args=sim_args, lockstep=lockstep)
+             for s in seeds]
     random = atlas_eval.random_starts(out / "atlas", n=n_starts) if n_starts > 0 else []
     summary = atlas_eval.random_starts_summary(random) if random else {}
     (out / "atlas.json").write_text(json.dumps({"trials": fixed, "random_starts": random, "summary": summary,

@@ -114,7 +114,7 @@ def write(out_dir: Path, trials: list[dict[str, Any]], study: list[dict[str, Any
     passed = sum(bool(t["passed"]) for t in trials)
     lines = [
         "# qpservo eval: the seed paper's Panda experiments (IV B-D) and a calibration-error study", "",
-        f"Settings: {settings}. Every trial runs in lockstep through the real router, sim and service "
+        f"Settings: {settings}. Every trial runs (settings: sim) through the real router, sim and service "
         "(`qpservo_clients.scripted.run_scenario`); clicks are the true marker projections plus click noise "
         "(sigma 0.7 px). Ours = the TRUE image error of that target (sim truth: true fingertip-centre pixel vs "
         "the click, mean over the 1 s hold after arrival or until the next target starts), per image: mean (max) "
