@@ -1,8 +1,9 @@
 """`qpservo eval --quick` end to end (real router, sim, service): the issue's thresholds.
 
 One trial per paper scene must reach a TRUE error (sim truth, over the hold) <= 2 px per
-image and <= 2 degrees with the grasp held and the configured joint margin kept; in the calibration study stereo IBVS stays within 5 mm of the clicked point at
-2 cm / 2 deg of calibration error while the position-based baseline's error grows.
+image and <= 2 degrees with the grasp held and the configured joint margin kept; in the
+calibration study stereo IBVS stays within 5 mm of the clicked point at 2 cm / 2 deg of
+calibration error while the position-based baseline's error grows.
 """
 
 from __future__ import annotations
