@@ -17,6 +17,7 @@ import zenoh
 from qpservo.camera import PinholeCamera
 from qpservo.transport import make_config
 from qpservo_sim.node import NodeConfig, SimNode
+from qpservo_sim.perturbation import Perturbation
 from qpservo_sim.stereo_rig import STEREO
 from qpservo_sim.world import World
 
@@ -25,10 +26,12 @@ NS = f"qpservo/{NAME}"
 
 
 @contextmanager
-def running_sim(endpoint: str, scene: str = "ball-1", **config: Any) -> Iterator[SimNode]:
-    """A SimNode on `endpoint`, namespace `qpservo/simtest`, until the block exits."""
+def running_sim(endpoint: str, scene: str = "ball-1", perturbation: Perturbation | None = None,
+                **config: Any) -> Iterator[SimNode]:
+    """A SimNode on `endpoint`, namespace `qpservo/simtest`, until the block exits (in a world
+    perturbed by `perturbation`, seeded by the config's `seed`)."""
     session = zenoh.open(make_config("client", connect=[endpoint]))
-    world = World(scene)
+    world = World(scene, seed=config.get("seed", 0), perturbation=perturbation)
     node = SimNode(session, world, NodeConfig(name=NAME, **config))
     stop = threading.Event()
 

@@ -196,8 +196,8 @@ def plot_axis(rows: list[dict[str, Any]], axis: Axis, path: Path) -> None:
                 ax.plot(x, y, style, marker="o", color=colors[method], label=f"{name}, {mode}")
     axes[0].set_ylabel("success [%]")
     axes[0].set_ylim(-5, 105)
-    axes[1].set_ylabel("TRUE error over the hold, worse image [px]")
-    axes[1].set_yscale("symlog", linthresh=2.0)
+    axes[1].set_ylabel("TRUE error over the hold, worse image [px]\n(runs that never arrived: none)")
+    axes[1].set_ylim(bottom=0.0)
     axes[1].axhline(MAX_SSE_PX, color="0.4", lw=0.9, ls=":")
     axes[2].set_ylabel("time to converge [s]")
     for ax in axes:
