@@ -14,7 +14,8 @@ in lockstep or in real time. Measured from sim truth (`evaluation.run_trial`):
     limits           the joint margin kept (the run's `check_trial` says nothing else failed)
 
 A method breaks on an axis at the smallest level at which a run fails. Level 0 (the ideal
-world) is run once per method, mode and seed and shared by every axis.
+world) is run once per method, mode and seed and shared by every axis. Stereo IBVS also
+runs at the `beyond` levels of each axis (past the issue's ranges), to find where it breaks.
 """
 
 from __future__ import annotations
@@ -42,13 +43,14 @@ MODES = ("lockstep", "realtime")
 
 @dataclass(frozen=True)
 class Axis:
-    """One perturbation axis: its levels (> 0; 0 is the shared ideal run) in `unit`, and the
-    `--perturb` tables of a level."""
+    """One perturbation axis: its levels (> 0; 0 is the shared ideal run) in `unit`, the
+    levels beyond them only stereo IBVS runs at, and the `--perturb` tables of a level."""
 
     name: str
     title: str
     unit: str
     levels: tuple[float, ...]
+    beyond: tuple[float, ...]
     section: str
     keys: tuple[tuple[str, float], ...]
     """(key, factor): `[section] key = factor * level`."""
@@ -58,19 +60,24 @@ class Axis:
 
 
 AXES: tuple[Axis, ...] = (
-    Axis("extrinsic", "extrinsic calibration (cm, and twice as many deg)", "cm", (1.0, 2.5, 5.0), "cameras",
-         (("position_error_m", 0.01), ("rotation_error_deg", 2.0))),
-    Axis("focal", "focal length error (fraction, N(0, sigma))", "", (0.03, 0.06, 0.10), "cameras",
-         (("focal_error_frac", 1.0),)),
-    Axis("principal", "principal point error", "px", (5.0, 10.0, 20.0), "cameras", (("principal_error_px", 1.0),)),
-    Axis("distortion", "unannounced radial distortion k1", "", (0.05, 0.1, 0.2), "cameras", (("distortion_k1", 1.0),)),
-    Axis("joint_offset", "encoder zero offsets (N(0, sigma))", "rad", (0.01, 0.02, 0.05), "kinematics",
-         (("joint_offset_rad", 1.0),)),
-    Axis("link_length", "link length errors (N(0, sigma))", "m", (0.002, 0.005, 0.01), "kinematics",
-         (("link_length_error_m", 1.0),)),
-    Axis("image_noise", "image noise (std, 0-255)", "", (2.0, 4.0, 8.0), "images", (("noise_std", 1.0),)),
-    Axis("image_delay", "image delay", "s", (0.033, 0.066, 0.1), "transport", (("image_delay_s", 1.0),)),
-    Axis("frame_drop", "dropped frame pairs (fraction)", "", (0.05, 0.1, 0.2), "transport", (("frame_drop", 1.0),)),
+    Axis("extrinsic", "extrinsic calibration (cm, and twice as many deg)", "cm", (1.0, 2.5, 5.0), (10.0, 20.0),
+         "cameras", (("position_error_m", 0.01), ("rotation_error_deg", 2.0))),
+    Axis("focal", "focal length error (fraction, N(0, sigma))", "", (0.03, 0.06, 0.10), (0.2, 0.4),
+         "cameras", (("focal_error_frac", 1.0),)),
+    Axis("principal", "principal point error", "px", (5.0, 10.0, 20.0), (50.0, 100.0),
+         "cameras", (("principal_error_px", 1.0),)),
+    Axis("distortion", "unannounced radial distortion k1", "", (0.05, 0.1, 0.2), (0.5, 1.0),
+         "cameras", (("distortion_k1", 1.0),)),
+    Axis("joint_offset", "encoder zero offsets (N(0, sigma))", "rad", (0.01, 0.02, 0.05), (0.1, 0.2),
+         "kinematics", (("joint_offset_rad", 1.0),)),
+    Axis("link_length", "link length errors (N(0, sigma))", "m", (0.002, 0.005, 0.01), (0.02, 0.05),
+         "kinematics", (("link_length_error_m", 1.0),)),
+    Axis("image_noise", "image noise (std, 0-255)", "", (2.0, 4.0, 8.0), (16.0, 32.0),
+         "images", (("noise_std", 1.0),)),
+    Axis("image_delay", "image delay", "s", (0.033, 0.066, 0.1), (0.2, 0.4),
+         "transport", (("image_delay_s", 1.0),)),
+    Axis("frame_drop", "dropped frame pairs (fraction)", "", (0.05, 0.1, 0.2), (0.4, 0.6),
+         "transport", (("frame_drop", 1.0),)),
 )
 QUICK = {"extrinsic": (5.0,), "image_delay": (0.1,)}
 """`--quick`: the top level of two axes; every method in lockstep, stereo IBVS in real time too."""
@@ -91,18 +98,20 @@ def plan(quick: bool) -> list[tuple[str, float, str, str]]:
             if quick and mode == "realtime" and method != "qp":
                 continue
             runs += [(axis, level, method, mode) for axis, level in configs]
+            if method == "qp" and not quick:
+                runs += [(a.name, level, method, mode) for a in AXES for level in a.beyond]
     return runs
 
 
-def run_study(out_dir: Path, quick: bool, seeds: list[int],
+def run_study(out_dir: Path, runs: list[tuple[str, float, str, str]], seeds: list[int],
               on_done: Callable[[dict[str, Any]], None] | None = None) -> list[dict[str, Any]]:
-    """Every planned run for every seed; returns one row per run."""
+    """Every run of `runs` (`plan`) for every seed; returns one row per run."""
     limits = JointLimits.of_scene(STUDY_REACH.scene)
     configs = {m: write_method_config(m, out_dir / "configs") for m in METHODS}
     axes = {a.name: a for a in AXES}
     rows = []
     for seed in seeds:
-        for axis, level, method, mode in plan(quick):
+        for axis, level, method, mode in runs:
             name = f"{axis}-{level:g}"
             world = out_dir / "worlds" / f"{name}.toml"
             world.parent.mkdir(parents=True, exist_ok=True)
@@ -197,7 +206,7 @@ def plot_axis(rows: list[dict[str, Any]], axis: Axis, path: Path) -> None:
     axes[0].set_ylabel("success [%]")
     axes[0].set_ylim(-5, 105)
     axes[1].set_ylabel("TRUE error over the hold, worse image [px]\n(runs that never arrived: none)")
-    axes[1].set_ylim(bottom=0.0)
+    axes[1].set_yscale("log")
     axes[1].axhline(MAX_SSE_PX, color="0.4", lw=0.9, ls=":")
     axes[2].set_ylabel("time to converge [s]")
     for ax in axes:
@@ -243,7 +252,7 @@ def run_cli(out: Path, quick: bool, seeds: list[int]) -> int:
         rows_seen.append(row)
 
     rows_seen: list[dict[str, Any]] = []
-    rows = run_study(out_dir, quick, seeds, on_done=done)
+    rows = run_study(out_dir, plan(quick), seeds, on_done=done)
     report = write_report(out_dir, rows, quick)
     print("\n".join(breaking_table(rows)))
     print(f"report: {report}")
