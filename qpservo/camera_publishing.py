@@ -34,8 +34,12 @@ class StereoImagePublisher:
     def put(self, seq: int, stamp_s: float, images: Sequence[np.ndarray],
             payloads: Sequence[bytes | bytearray]) -> None:
         """Publish frame `seq`: `payloads[i]` holds the bytes of `images[i]` (left, right)."""
-        for pub, payload, image in zip(self._pubs, payloads, images, strict=True):
-            pub.put(payload, attachment=image_attachment(seq, stamp_s, image))
+        self.put_prepared(payloads, [image_attachment(seq, stamp_s, image) for image in images])
+
+    def put_prepared(self, payloads: Sequence[bytes | bytearray], attachments: Sequence[bytes]) -> None:
+        """Publish a pair whose attachments were made when it was captured (a delayed frame)."""
+        for pub, payload, attachment in zip(self._pubs, payloads, attachments, strict=True):
+            pub.put(payload, attachment=attachment)
 
     def close(self) -> None:
         for pub in self._pubs:

@@ -32,6 +32,6 @@ def sim_truth(client: ServoClient, ns: str = "qpservo/panda") -> dict[str, Any]:
 
 def click_above_ball(client: ServoClient, lift_m: float) -> tuple[tuple[float, float], tuple[float, float]]:
     """The clicks of a point `lift_m` above the ball's marker (free space: nothing to bump into)."""
-    cameras = query_cameras(client.session, "qpservo/panda", 10.0)
-    left, right = click_pixels(sim_truth(client), cameras, Step("ball", lift_m=lift_m), np.random.default_rng(0))
+    query_cameras(client.session, "qpservo/panda", 10.0)  # the service's camera model is up
+    left, right = click_pixels(sim_truth(client), Step("ball", lift_m=lift_m), np.random.default_rng(0))
     return (left[0], left[1]), (right[0], right[1])
