@@ -33,6 +33,7 @@ SUBCOMMANDS: dict[str, str] = {
     "perception-snapshot": "qpservo_clients.perception_snapshot",
     "sim": "qpservo_sim.cli",
     "ui": "qpservo_clients.ui.cli",
+    "secure": "qpservo.security.init",
 }
 
 

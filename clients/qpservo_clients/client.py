@@ -35,7 +35,8 @@ from qpservo.messages import (
     encode_target,
     encode_trigger,
 )
-from qpservo.transport import make_config, namespace
+from qpservo.security.credentials import Identity
+from qpservo.transport import namespace, open_client
 
 JSON = zenoh.Encoding.APPLICATION_JSON
 ERRORS_KEPT = 10000
@@ -61,10 +62,12 @@ class ServoClient:
         connect: list[str] | None = None,
         zenoh_config: Path | None = None,
         session: zenoh.Session | None = None,
+        identity: Identity | None = None,
     ) -> None:
+        """Use `session`, or open one to `connect` (as `identity`'s role under `--secure`)."""
         self.ns = namespace(name)
         self._own_session = session is None
-        self.session = session or zenoh.open(make_config("client", connect=connect, config_file=zenoh_config))
+        self.session = session or open_client(connect, zenoh_config, identity)
         self._lock = threading.Condition()
         self._status: ServiceStatus | None = None
         self._errors: deque[dict[str, Any]] = deque(maxlen=ERRORS_KEPT)

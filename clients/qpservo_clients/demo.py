@@ -18,6 +18,7 @@ from qpservo_clients.atlas_eval import report_section, run_atlas_trial
 from qpservo_clients.report import TABLE_HEADER, table_rows, write_report
 from qpservo_clients.scenarios import SCENARIOS
 from qpservo_clients.scripted import run_scenario
+from qpservo_clients.secure_run import add_secure_argument, secure_environment
 
 HELP = "run one of the paper's experiments end to end (router + sim + service + scripted client) with a report"
 
@@ -29,9 +30,15 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--seed", type=int, default=0, help="click-noise seed (default 0)")
     parser.add_argument("--realtime", action="store_true", help="run the sim in real time instead of lockstep")
     parser.add_argument("--timeout", type=float, default=240.0, help="give up after this many seconds (default 240)")
+    add_secure_argument(parser)
 
 
 def run(args: argparse.Namespace) -> int:
+    with secure_environment(args.secure):  # --secure: every process of the run as its role, over mutual TLS
+        return _run(args)
+
+
+def _run(args: argparse.Namespace) -> int:
     scenario = SCENARIOS[args.scenario]
     out = args.out or Path("reports") / scenario.name
     bar = tqdm(total=None, bar_format="{desc} [{elapsed}]", file=sys.stderr, mininterval=0.5)

@@ -26,6 +26,7 @@ from tqdm import tqdm
 from qpservo.messages import ServiceStatus
 from qpservo_clients import atlas_eval, calibration_study, eval_report
 from qpservo_clients.evaluation import PAPER_SCENARIOS, paper_trials
+from qpservo_clients.secure_run import add_secure_argument, secure_environment
 
 HELP = "reproduce the paper's Panda experiments (Tables I-IV) and a calibration-error study, with a report"
 
@@ -44,9 +45,15 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="Atlas (Table V) random starting arm configurations and walk ends (default 20, "
                              "--quick: 2; 0 skips the random starts; the atlas-walk trials run --trials times)")
     parser.add_argument("--no-atlas", action="store_true", help="skip the Atlas walk-then-reach trials")
+    add_secure_argument(parser)
 
 
 def run(args: argparse.Namespace) -> int:
+    with secure_environment(args.secure):  # --secure: every process of the run as its role, over mutual TLS
+        return _run(args)
+
+
+def _run(args: argparse.Namespace) -> int:
     n = 1 if args.quick else args.trials
     if n < 1:
         print("qpservo eval: --trials must be >= 1", file=sys.stderr)

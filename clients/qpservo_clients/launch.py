@@ -1,7 +1,9 @@
 """Start and stop the processes of a run: a router on a free loopback port, a sim, a service.
 
 Used by `qpservo demo`, `qpservo eval`, the UI and the end-to-end tests, so they all
-run the real commands (`python -m qpservo_clients.cli ...`) over a real router.
+run the real commands (`python -m qpservo_clients.cli ...`) over a real router. With a
+`SecureDir`, every process (and every session the caller opens with `identity(role)`)
+runs as its role of the table over mutual TLS, the router enforcing the access control.
 """
 
 from __future__ import annotations
@@ -15,22 +17,21 @@ from collections.abc import Sequence
 from pathlib import Path
 from types import TracebackType
 
-import zenoh
-
 from qpservo.errors import QPServoError
-from qpservo.transport import free_loopback_endpoint, make_config
+from qpservo.security.credentials import ENV_VARIABLE, Identity, SecureDir, secure_dir
+from qpservo.transport import free_loopback_endpoint, open_client
 
 
 class LaunchError(QPServoError):
     """A child process did not start or died."""
 
 
-def wait_for_router(endpoint: str, timeout_s: float = 15.0) -> None:
-    """Block until a client session can open against `endpoint`."""
+def wait_for_router(endpoint: str, timeout_s: float = 15.0, identity: Identity | None = None) -> None:
+    """Block until a client session (as `identity` when secure) can open against `endpoint`."""
     deadline = time.monotonic() + timeout_s
     while True:
         try:
-            zenoh.open(make_config("client", connect=[endpoint])).close()
+            open_client([endpoint], identity=identity).close()
             return
         except Exception as exc:
             if time.monotonic() > deadline:
@@ -42,11 +43,13 @@ class Stack:
     """A router plus any `qpservo` subcommands connected to it, stopped on exit.
 
     Child processes get SIGTERM (the service then brakes and sends zero velocity), then
-    SIGKILL after `grace_s`. Their output goes to `log_dir` when given.
+    SIGKILL after `grace_s`. Their output goes to `log_dir` when given. `secure` (default:
+    the folder `QPSERVO_SECURE` names, if any) makes the whole stack secure.
     """
 
-    def __init__(self, log_dir: Path | None = None, grace_s: float = 5.0) -> None:
-        self.endpoint = free_loopback_endpoint()
+    def __init__(self, log_dir: Path | None = None, grace_s: float = 5.0, secure: SecureDir | None = None) -> None:
+        self.secure = secure or secure_dir(os.environ.get(ENV_VARIABLE))
+        self.endpoint = free_loopback_endpoint("tcp" if self.secure is None else "tls")
         self.log_dir = log_dir
         self.grace_s = grace_s
         self.processes: dict[str, subprocess.Popen[bytes]] = {}
@@ -54,23 +57,31 @@ class Stack:
 
     def __enter__(self) -> Stack:
         self.start("router", ["router", "--listen", self.endpoint], connect=False)
-        wait_for_router(self.endpoint)
+        wait_for_router(self.endpoint, identity=self.identity("viewer"))
         return self
+
+    def identity(self, role: str) -> Identity | None:
+        """Role `role`'s credentials for a session of the caller's (None when not secure)."""
+        return self.secure.identity(role) if self.secure is not None else None
 
     def __exit__(self, kind: type[BaseException] | None, exc: BaseException | None, tb: TracebackType | None) -> None:
         self.close()
 
     def start(self, name: str, arguments: Sequence[str], connect: bool = True) -> subprocess.Popen[bytes]:
-        """Run `qpservo ARGUMENTS` (with `--connect` to the router) as process `name`."""
+        """Run `qpservo ARGUMENTS` (with `--connect` to the router, and `--secure` when the
+        stack is secure: the subcommand's own role) as process `name`."""
         command = [sys.executable, "-m", "qpservo_clients.cli", *arguments]
         if connect:
             command += ["--connect", self.endpoint]
+        if self.secure is not None:
+            command += ["--secure", str(self.secure.path)]
         out: int | object = subprocess.DEVNULL
         if self.log_dir is not None:
             self.log_dir.mkdir(parents=True, exist_ok=True)
             out = open(self.log_dir / f"{name}.log", "wb")  # noqa: SIM115 - closed in close()
             self._logs.append(out)
         env = {**os.environ, "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl")}
+        env.pop(ENV_VARIABLE, None)  # secure exactly when the stack is
         process = subprocess.Popen(command, stdout=out, stderr=subprocess.STDOUT, env=env)  # type: ignore[arg-type]
         self.processes[name] = process
         return process

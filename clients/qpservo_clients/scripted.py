@@ -21,6 +21,7 @@ import zenoh
 
 from qpservo.camera import PinholeCamera
 from qpservo.messages import ServiceStatus, decode_camera_info, decode_image
+from qpservo.transport import open_client
 from qpservo_clients.client import ServoClient, ServoTimeoutError
 from qpservo_clients.launch import Stack
 from qpservo_clients.scenarios import Scenario, Step
@@ -74,17 +75,18 @@ class RunRecord:
 
 
 class _Latest:
-    """Latest truth and stereo pair from the sim, kept by tiny Zenoh callbacks."""
+    """Latest truth and stereo pair from the sim, kept by tiny Zenoh callbacks: the truth
+    on the evaluation's session (role `eval`), the images on the user's (`operator`)."""
 
-    def __init__(self, session: zenoh.Session, ns: str,
+    def __init__(self, truth_session: zenoh.Session, image_session: zenoh.Session, ns: str,
                  on_truth: Callable[[dict[str, Any]], None] | None = None) -> None:
         self.lock = threading.Lock()
         self.on_truth = on_truth
         self.truth: dict[str, Any] | None = None
         self.images: dict[str, dict[int, tuple[bytes, bytes]]] = {"left": {}, "right": {}}
-        self._subs = [session.declare_subscriber(f"{ns}/sim/truth", self._on_truth)]
+        self._subs = [truth_session.declare_subscriber(f"{ns}/sim/truth", self._on_truth)]
         for side in ("left", "right"):
-            self._subs.append(session.declare_subscriber(f"{ns}/camera/{side}/image", self._on_image(side)))
+            self._subs.append(image_session.declare_subscriber(f"{ns}/camera/{side}/image", self._on_image(side)))
 
     def _on_truth(self, sample: zenoh.Sample) -> None:
         truth = json.loads(sample.payload.to_bytes())
@@ -178,8 +180,9 @@ def run_scenario(
         sim_cmd = ["sim", scenario.robot, "--scene", scenario.scene, "--seed", str(seed), *sim_args]
         stack.start("sim", [*sim_cmd, "--lockstep"] if lockstep else sim_cmd)
         stack.start("serve", ["serve", "--robot", scenario.robot, *serve_args])
-        client = ServoClient(name=name, connect=[stack.endpoint])
-        latest = _Latest(client.session, ns, on_truth)
+        client = ServoClient(name=name, connect=[stack.endpoint], identity=stack.identity("operator"))
+        evaluator = open_client([stack.endpoint], identity=stack.identity("eval"))
+        latest = _Latest(evaluator, client.session, ns, on_truth)
         statuses: list[ServiceStatus] = []
         client.subscribe(statuses.append)
         if progress is not None:
@@ -188,6 +191,7 @@ def run_scenario(
             return _drive(scenario, stack, client, latest, statuses, rng, timeout_s, ns)
         finally:
             latest.close()
+            evaluator.close()
             client.close()
 
 

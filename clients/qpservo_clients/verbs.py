@@ -14,7 +14,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from qpservo.messages import ServiceStatus
-from qpservo.transport import add_zenoh_arguments
+from qpservo.transport import add_zenoh_arguments, identity_of
 from qpservo_clients.client import ServoClient, ServoTimeoutError
 
 
@@ -23,14 +23,17 @@ class Verb:
     HELP: str
     add_options: Callable[[argparse.ArgumentParser], None]
     action: Callable[[ServoClient, argparse.Namespace], int]
+    role: str = "operator"
+    """The row of the role table the verb runs as under `--secure`."""
 
     def add_arguments(self, parser: argparse.ArgumentParser) -> None:
         self.add_options(parser)
         parser.add_argument("--name", default="panda", help="robot namespace ID (default panda)")
-        add_zenoh_arguments(parser)
+        add_zenoh_arguments(parser, self.role)
 
     def run(self, args: argparse.Namespace) -> int:
-        with ServoClient(name=args.name, connect=args.connect, zenoh_config=args.zenoh_config) as client:
+        with ServoClient(name=args.name, connect=args.connect, zenoh_config=args.zenoh_config,
+                         identity=identity_of(args)) as client:
             return self.action(client, args)
 
 
@@ -140,6 +143,6 @@ TARGET = Verb("send one target (a pixel in each image, optional angle)", _target
 GRIPPER = Verb("open or close the gripper now", _gripper_options, _gripper)
 STOP = Verb("halt the robot (targets are kept)", lambda p: None, _trigger("stop"))
 RESUME = Verb("resume after stop (or retry a target that stalled)", lambda p: None, _trigger("resume"))
-STATUS = Verb("print the service status", _status_options, _status)
+STATUS = Verb("print the service status", _status_options, _status, role="viewer")
 
 

@@ -24,7 +24,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--name", help="namespace ID: keys are qpservo/{name}/... (default: the robot kind)")
     parser.add_argument("--config", type=Path, metavar="FILE",
                         help="TOML configuration ([controller], [service]); default: the robot's defaults")
-    add_zenoh_arguments(parser)
+    add_zenoh_arguments(parser, "service")
 
 
 def run(args: argparse.Namespace) -> int:

@@ -17,10 +17,11 @@ from qpservo_clients.ui.server import UIServer
 
 
 class UIApp:
-    """Serves the page for robot `name` on `host:port` (port 0: a free one) until `close`."""
+    """Serves the page for robot `name` on `host:port` (port 0: a free one) until `close`;
+    with `operator_token`, only actions that carry it run."""
 
     def __init__(self, session: zenoh.Session, name: str, host: str = "127.0.0.1", port: int = 0,
-                 fps: float = 15.0, jpeg_quality: int = 80) -> None:
+                 fps: float = 15.0, jpeg_quality: int = 80, operator_token: str | None = None) -> None:
         if not 0.5 <= fps <= 60:
             raise InvalidConfigError(f"fps must be in [0.5, 60], got {fps}")
         if not 1 <= jpeg_quality <= 100:
@@ -31,7 +32,8 @@ class UIApp:
         self.encoder = FrameEncoder(self.feed, self.hub, fps=fps, quality=jpeg_quality)
         self.client = ServoClient(name, session=session)
         try:
-            self.server = UIServer((host, port), self.hub, Actions(self.feed, self.client), self.ns)
+            self.server = UIServer((host, port), self.hub, Actions(self.feed, self.client), self.ns,
+                                   operator_token)
         except OSError as exc:
             self.close()
             raise InvalidConfigError(f"cannot listen on {host}:{port}: {exc}") from exc

@@ -6,7 +6,10 @@
                                `rejected` ({ns}/errors and the UI server's own)
     GET  /api/state            the latest status, cameras and targets as one JSON object
     POST /api/{action}         target | gripper | stop | resume | clear_queue (JSON body);
-                               200 `{"ok": true, ...}` or 400 `{"ok": false, "error": reason}`
+                               200 `{"ok": true, ...}` or 400 `{"ok": false, "error": reason}`;
+                               with an operator token (`qpservo ui --secure`), 401
+                               `{"ok": false, "token_required": true, ...}` unless header
+                               `X-QPServo-Token` carries it (the page asks for it)
 
 Each browser connection has its own thread (`ThreadingHTTPServer`); an events stream
 sends only the newest value of each item when it gets to write (see `Hub`), so a slow
@@ -15,6 +18,7 @@ browser drops frames instead of queueing them.
 
 from __future__ import annotations
 
+import hmac
 import threading
 from http import HTTPStatus
 from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
@@ -27,6 +31,7 @@ from qpservo_clients.ui.actions import Actions
 from qpservo_clients.ui.hub import Hub
 
 MAX_BODY_BYTES = 65536
+TOKEN_HEADER = "X-QPServo-Token"
 KEEPALIVE_S = 10.0
 STATIC = {
     "/": ("index.html", "text/html; charset=utf-8"),
@@ -47,10 +52,19 @@ class UIServer(ThreadingHTTPServer):
     daemon_threads = True
     allow_reuse_address = True
 
-    def __init__(self, address: tuple[str, int], hub: Hub, actions: Actions, ns: str) -> None:
+    def __init__(self, address: tuple[str, int], hub: Hub, actions: Actions, ns: str,
+                 operator_token: str | None = None) -> None:
         super().__init__(address, Handler)
         self.hub, self.actions, self.ns = hub, actions, ns
+        self.operator_token = operator_token
+        """When set, every operator action must carry it (`TOKEN_HEADER`)."""
         self.closing = threading.Event()
+
+    def authorised(self, offered: str | None) -> bool:
+        """Whether an action offering `offered` may run (constant-time comparison)."""
+        if self.operator_token is None:
+            return True
+        return offered is not None and hmac.compare_digest(offered.encode(), self.operator_token.encode())
 
     def url(self) -> str:
         host, port = self.server_address[:2]
@@ -118,6 +132,11 @@ class Handler(BaseHTTPRequestHandler):
             self.close_connection = True
             return
         body = self.rfile.read(length)
+        if not self.server.authorised(self.headers.get(TOKEN_HEADER)):
+            self._send_json(HTTPStatus.UNAUTHORIZED, {"ok": False, "token_required": True,
+                                                      "error": "this action needs the operator token "
+                                                               "(DIR/operator.token of `qpservo secure init DIR`)"})
+            return
         try:
             answer = self.server.actions.dispatch(path.removeprefix("/api/"), body)
         except InvalidInputError as exc:

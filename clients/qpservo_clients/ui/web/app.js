@@ -459,8 +459,18 @@ async function post(action, body) {
   const t0 = performance.now();
   let answer;
   try {
-    const response = await fetch(`api/${action}`, { method: "POST", headers: { "Content-Type": "application/json" }, body: JSON.stringify(body) });
-    answer = await response.json();
+    for (let attempt = 0; ; attempt++) {
+      const headers = { "Content-Type": "application/json" };
+      const token = sessionStorage.getItem("qpservo-token");
+      if (token) headers["X-QPServo-Token"] = token;
+      const response = await fetch(`api/${action}`, { method: "POST", headers, body: JSON.stringify(body) });
+      answer = await response.json();
+      if (!answer.token_required || attempt > 0) break;
+      // a secure UI server: ask for the operator token (DIR/operator.token) once, then retry
+      const typed = window.prompt("Operator token (the file operator.token written by qpservo secure init):");
+      if (!typed) break;
+      sessionStorage.setItem("qpservo-token", typed.trim());
+    }
   } catch (err) {
     notice(`The UI server did not answer ${action}: ${err}`);
     return null;
