@@ -30,7 +30,7 @@ MIN_DEPTH_M = 1e-3
 def _as_matrix(value: Any, shape: tuple[int, ...], name: str) -> np.ndarray:
     try:
         array = np.asarray(value, dtype=float)
-    except (TypeError, ValueError) as exc:
+    except (TypeError, ValueError, OverflowError) as exc:  # OverflowError: an integer beyond the float range
         raise InvalidCameraError(f"{name} must be a numeric array of shape {shape}") from exc
     if array.shape != shape:
         raise InvalidCameraError(f"{name} must have shape {shape}, got {array.shape}")

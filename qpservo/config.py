@@ -9,6 +9,7 @@ from __future__ import annotations
 import dataclasses
 import enum
 import math
+import sys
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -169,6 +170,9 @@ def from_mapping(cls: type, data: dict[str, Any], where: str) -> Any:
     for key, value in data.items():
         default = getattr(defaults, key)
         if isinstance(default, float) and isinstance(value, int) and not isinstance(value, bool):
+            if abs(value) > sys.float_info.max:
+                raise InvalidConfigError(f"{where}.{key} must be a number within +-1.8e308, "
+                                         f"got an integer of {len(str(abs(value)))} digits")
             value = float(value)
         if isinstance(default, enum.Enum):
             value = parse_choice(type(default), f"{where}.{key}", value)
@@ -241,7 +245,7 @@ def load_config(path: Path | None) -> Config:
     try:
         with Path(path).open("rb") as f:
             data = tomllib.load(f)
-    except (OSError, tomllib.TOMLDecodeError) as exc:
+    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
         raise InvalidConfigError(f"cannot read configuration {path}: {exc}") from exc
     sections = {f.name: f for f in dataclasses.fields(Config)}
     unknown = sorted(set(data) - set(sections))

@@ -50,6 +50,7 @@ def number(message: dict[str, Any], key: str, lo: float = -math.inf, hi: float =
     value = message[key]
     if isinstance(value, bool) or not isinstance(value, int | float):
         raise InvalidInputError(f"{key} must be a number, got {type(value).__name__} {value!r:.40}")
+    value = _real(key, value)
     if not math.isfinite(value):
         raise InvalidInputError(f"{key} must be finite, got {value}")
     if not lo <= value <= hi:
@@ -76,10 +77,19 @@ def number_list(message: dict[str, Any], key: str, length: int) -> np.ndarray:
         raise InvalidInputError(f"{key} must have {length} entries, got {len(value)}")
     if not all(isinstance(v, int | float) and not isinstance(v, bool) for v in value):
         raise InvalidInputError(f"{key} must contain only numbers")
-    array = np.asarray(value, dtype=float)
+    array = np.array([_real(key, v) for v in value], dtype=float)
     if not np.all(np.isfinite(array)):
         raise InvalidInputError(f"{key} must be finite, got {value}")
     return array
+
+
+def _real(key: str, value: int | float) -> float:
+    """`value` as a float; an integer beyond the float range is refused, not an OverflowError."""
+    try:
+        return float(value)
+    except OverflowError:
+        raise InvalidInputError(f"{key} must be a number within +-1.8e308, got an integer of "
+                                f"{len(str(abs(value)))} digits") from None
 
 
 def choice(message: dict[str, Any], key: str, options: Sequence[str | None], default: str | None) -> str | None:
@@ -225,7 +235,8 @@ class QueueReply:
         if not (active is None or isinstance(active, dict)) or not isinstance(queue, list):
             raise InvalidInputError('a queue reply must be {"active": TARGET|null, "queue": [TARGET, ...]}, '
                                     f"got {message!r:.80}")
-        if not all(isinstance(t, dict) and isinstance(t.get("id"), str) for t in [*queue, active] if t is not None):
+        targets = [*queue, *([] if active is None else [active])]
+        if not all(isinstance(t, dict) and isinstance(t.get("id"), str) for t in targets):
             raise InvalidInputError("every target of a queue reply must be an object with an id")
 
         def target(t: dict[str, Any]) -> TargetRequest:

@@ -22,6 +22,7 @@ from qpservo.messages import QueueReply, ServiceStatus, TargetReply, TargetReque
 from qpservo.transport import make_config
 from qpservo_clients.launch import Stack
 from qpservo_clients.ui.app import UIApp
+from qpservo_clients.ui.server import TOKEN_HEADER
 
 NAME = "uitest"
 NS = f"qpservo/{NAME}"
@@ -104,10 +105,11 @@ def ui(endpoint: str, robot: Robot) -> Iterator[UIApp]:
     session.close()
 
 
-def post(app: UIApp, action: str, body: bytes | dict[str, Any]) -> tuple[int, dict[str, Any]]:
+def post(app: UIApp, action: str, body: bytes | dict[str, Any],
+         headers: dict[str, str] | None = None) -> tuple[int, dict[str, Any]]:
     data = body if isinstance(body, bytes) else json.dumps(body).encode()
     request = urllib.request.Request(app.url + f"api/{action}", data=data, method="POST",
-                                     headers={"Content-Type": "application/json"})
+                                     headers={"Content-Type": "application/json", **(headers or {})})
     try:
         with urllib.request.urlopen(request, timeout=5) as response:
             return response.status, json.loads(response.read())
@@ -300,3 +302,22 @@ def test_a_status_that_does_not_decode_is_reported_not_shown(ui: UIApp, robot: R
     assert "state must be one of" in ui.client.rejected_statuses()[0]
     client_status = ui.client.status
     assert client_status is not None and client_status.target_id == "s"
+
+
+def test_with_an_operator_token_every_action_must_carry_it(endpoint: str, robot: Robot) -> None:
+    session = zenoh.open(make_config("client", connect=[endpoint]))
+    app = UIApp(session, NAME, port=0, operator_token="s3cret-token")
+    try:
+        heard = len(robot.heard)
+        for headers in (None, {TOKEN_HEADER: "wrong"}, {TOKEN_HEADER: ""}):
+            code, answer = post(app, "target", {"left": [100, 100], "right": [90, 100]}, headers)
+            assert code == 401 and answer["token_required"] and "operator token" in answer["error"]
+        time.sleep(0.3)
+        assert len(robot.heard) == heard  # nothing went out
+        code, answer = post(app, "stop", {}, {TOKEN_HEADER: "s3cret-token"})
+        assert code == 200 and answer["ok"]
+        with urllib.request.urlopen(app.url + "api/state", timeout=5) as response:  # reading needs no token
+            assert json.loads(response.read())["ns"] == NS
+    finally:
+        app.close()
+        session.close()

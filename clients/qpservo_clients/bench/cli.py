@@ -49,6 +49,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "their frames in phase (default 1)")
     parser.add_argument("--stagger", action="store_true",
                         help="service section, with --robots N: spread the robots' frames evenly over the period")
+    parser.add_argument("--no-tls", action="store_true",
+                        help="service section: the plain path only (default: plain, then mutual TLS, side by side)")
 
 
 def _count(text: str) -> int:
@@ -148,7 +150,7 @@ def _section(name: str) -> Callable[[argparse.Namespace], dict[str, Any]]:
     if name == "perception":
         return lambda args: _bench_perception_on_rendered_pair()
     service_bench = importlib.import_module("qpservo_clients.bench.service")
-    return lambda args: service_bench.bench_image_to_command(
+    return lambda args: (service_bench.bench_image_to_command if args.no_tls else service_bench.bench_tls_cost)(
         resolution=args.resolution, robots=args.robots, stagger=args.stagger)
 
 

@@ -18,20 +18,30 @@ on the one router, each robot in its own thread at `rate_hz`. The robots render,
 publish in phase (every camera pair leaves at the same moment: the worst case for the
 shared cores) or, with `stagger`, 1 / (rate_hz robots) apart; no robot renders while
 another's frame is on its way (rendering is the bench's, not the service's, cost).
+
+`bench_tls_cost` runs the same twice in one run, plain and over mutual TLS with the
+router's access control (every session as its role: the robot as `sim`, the targets as
+`operator`), and reports the difference.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import json
+import tempfile
 import threading
 import time
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 import zenoh
 
 from qpservo.messages import ServiceStatus, encode_camera_info
+from qpservo.security.certificates import Validity
+from qpservo.security.credentials import SecureDir
+from qpservo.security.init import write_credentials
+from qpservo.transport import open_client
 from qpservo_clients.bench.stats import summarize
 from qpservo_clients.client import ServoClient
 from qpservo_clients.launch import Stack
@@ -76,10 +86,12 @@ class _Robot:
     """One simulated robot and what the benchmark measured on it (the thread that calls
     `run` owns its World)."""
 
-    def __init__(self, scene: Scene, name: str, endpoint: str) -> None:
+    def __init__(self, scene: Scene, name: str, stack: Stack) -> None:
         self.world = World(scene)
         self.ns = f"qpservo/{name}"
-        self.client = ServoClient(name=name, connect=[endpoint])
+        self.client = ServoClient(name=name, connect=[stack.endpoint], identity=stack.identity("operator"))
+        self.session = open_client([stack.endpoint], identity=stack.identity("sim"))
+        """The robot's own session (the sim's role under `--secure`); the client's is the user's."""
         self.sent_s: dict[int, float] = {}
         self.latency_s: dict[int, float] = {}
         self.service_ms: dict[int, float] = {}
@@ -88,7 +100,7 @@ class _Robot:
         self._command: dict[str, Any] = {}
         self._seq = 0
         self._measuring = False
-        session, ns = self.client.session, self.ns
+        session, ns = self.session, self.ns
         infos = [encode_camera_info(c) for c in self.world.camera_models()]
         self._entities: list[Any] = [
             session.declare_queryable(f"{ns}/camera/{side}/info", _replier(f"{ns}/camera/{side}/info", info))
@@ -172,20 +184,36 @@ class _Robot:
         self._publisher.close()
         for entity in self._entities:
             entity.undeclare()
+        self.session.close()
         self.client.close()
 
 
+def bench_tls_cost(frames: int = 300, rate_hz: float = 30.0, resolution: tuple[int, int] | None = None,
+                   robots: int = 1, stagger: bool = False) -> dict[str, Any]:
+    """`bench_image_to_command` on the plain path, then the same over mutual TLS with the
+    router's access control (fresh credentials): the plain figures, the secure ones under
+    `tls`, and `tls_cost_ms`, the difference of their p50 and p99 [ms]."""
+    plain = bench_image_to_command(frames, rate_hz, resolution, robots, stagger)
+    with tempfile.TemporaryDirectory(prefix="qpservo-bench-") as folder:
+        secure = write_credentials(Path(folder), [], Validity.days_from_now(1))
+        tls = bench_image_to_command(frames, rate_hz, resolution, robots, stagger, secure=secure)
+    cost = {q: tls["image_to_command_ms"][q] - plain["image_to_command_ms"][q] for q in ("p50", "p99")}
+    keep = ("image_to_command_ms", "service_arrival_to_publish_ms", "transport_ms")
+    return {**plain, "tls": {k: tls[k] for k in keep}, "tls_cost_ms": cost}
+
+
 def bench_image_to_command(frames: int = 300, rate_hz: float = 30.0, resolution: tuple[int, int] | None = None,
-                           robots: int = 1, stagger: bool = False) -> dict[str, Any]:
+                           robots: int = 1, stagger: bool = False, secure: SecureDir | None = None) -> dict[str, Any]:
     """Median and p99 of image-to-command latency [ms] over `frames` servoing frames per robot
     (`n`: the commands that came within 1 s), the robots' frames in phase or, with
-    `stagger`, spread evenly over the period."""
+    `stagger`, spread evenly over the period; every session as its role over mutual TLS
+    when `secure` is given."""
     scene = bench_scene(resolution)
-    with Stack() as stack:
+    with Stack(secure=secure) as stack:
         names = [f"bench{i}" if robots > 1 else "bench" for i in range(robots)]
         for name in names:
             stack.start(f"serve-{name}", ["serve", "--robot", "panda", "--name", name])
-        rigs = [_Robot(scene, name, stack.endpoint) for name in names]
+        rigs = [_Robot(scene, name, stack) for name in names]
         try:
             clock = _FrameClock(robots, 1.0 / (rate_hz * robots) if stagger else 0.0)
             threads = [threading.Thread(target=rig.run, args=(frames, rate_hz, clock)) for rig in rigs]
