@@ -34,6 +34,7 @@ SUBCOMMANDS: dict[str, str] = {
     "sim": "qpservo_sim.cli",
     "ui": "qpservo_clients.ui.cli",
     "secure": "qpservo.security.init",
+    "soak": "qpservo_clients.soak",
 }
 
 

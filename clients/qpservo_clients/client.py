@@ -68,6 +68,7 @@ class ServoClient:
         self.ns = namespace(name)
         self._own_session = session is None
         self.session = session or open_client(connect, zenoh_config, identity)
+        self._role_hint = f"; or role {identity.role} may not do this under --secure" if identity is not None else ""
         self._lock = threading.Condition()
         self._status: ServiceStatus | None = None
         self._errors: deque[dict[str, Any]] = deque(maxlen=ERRORS_KEPT)
@@ -116,7 +117,7 @@ class ServoClient:
                 raise TargetRefusedError(f"target {request.id} refused by the service: {answer.reason}")
             return request.id
         raise ServoTimeoutError(f"no service answered {self.ns}/target within {timeout_s} s "
-                                f"(is `qpservo serve` running with this --name, on this router?)")
+                                f"(is `qpservo serve` running with this --name, on this router?{self._role_hint})")
 
     def gripper(self, action: str) -> None:
         """Open or close the gripper now (`{ns}/gripper`)."""

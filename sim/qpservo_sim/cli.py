@@ -48,7 +48,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="hold still when no command arrived for this long (default 0.1 s)")
     parser.add_argument("--snapshot", type=Path, metavar="DIR",
                         help="write both views of the start pose as PNGs into DIR and exit")
-    add_zenoh_arguments(parser)
+    add_zenoh_arguments(parser, "sim")
 
 
 def _snapshot(robot: str, scene: str, out_dir: Path) -> int:
