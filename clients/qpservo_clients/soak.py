@@ -90,6 +90,7 @@ def soak(minutes: float, every_s: float = 5.0, log_dir: Path | None = None,
                                            lambda s: truth.update(json.loads(s.payload.to_bytes())))
         with ServoClient(connect=[stack.endpoint], identity=stack.identity("operator")) as client:
             client.wait_until(lambda s: s.state == "idle", 60)
+            _wait_for(lambda: "objects" in truth, 30.0, "the sim's truth")
             cameras = query_cameras(client.session, "qpservo/panda", 10.0)
             goals = [click_pixels(truth, cameras, Step("ball", lift_m=lift), np.random.default_rng(0))
                      for lift in LIFTS_M]
@@ -109,6 +110,14 @@ def soak(minutes: float, every_s: float = 5.0, log_dir: Path | None = None,
                 time.sleep(0.05)
         evaluator.close()
     return record
+
+
+def _wait_for(predicate: Any, timeout_s: float, what: str) -> None:
+    deadline = time.monotonic() + timeout_s
+    while not predicate():
+        if time.monotonic() > deadline:
+            raise ServoTimeoutError(f"no {what} within {timeout_s} s")
+        time.sleep(0.05)
 
 
 def _cycle(client: ServoClient, goals: list[tuple[list[float], list[float]]], record: Soak,
