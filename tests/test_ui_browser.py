@@ -14,7 +14,7 @@ import socket
 import threading
 import time
 import urllib.request
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any
 
@@ -87,19 +87,23 @@ def stack() -> Iterator[tuple[Stack, str]]:
         st.start("serve", ["serve", "--robot", "panda", "--name", NAME])
         st.start("ui", ["ui", "--port", str(port), "--name", NAME])
         url = f"http://127.0.0.1:{port}/"
-        deadline = time.monotonic() + 90
-        while True:
-            st.check_alive()
-            try:
-                state = get_json(url + "api/state")
-                if state["cameras"] and state["cameras"]["F"] and state["status"] \
-                        and state["status"]["state"] == "idle":
-                    break
-            except OSError:
-                pass
-            assert time.monotonic() < deadline, f"the stack did not come up (logs in {OUT / 'logs'})"
-            time.sleep(0.2)
+        wait_for_page(st, url, lambda state: bool(state["cameras"] and state["cameras"]["F"] and state["status"]
+                                                   and state["status"]["state"] == "idle"))
         yield st, url
+
+
+def wait_for_page(stack: Stack, url: str, ready: Callable[[dict[str, Any]], bool], timeout_s: float = 90.0) -> None:
+    """Until the page's `/api/state` is `ready` (the stack's processes alive meanwhile)."""
+    deadline = time.monotonic() + timeout_s
+    while True:
+        stack.check_alive()
+        try:
+            if ready(get_json(url + "api/state")):
+                return
+        except OSError:
+            pass
+        assert time.monotonic() < deadline, f"the stack did not come up (logs in {stack.log_dir})"
+        time.sleep(0.2)
 
 
 @pytest.fixture(scope="module")

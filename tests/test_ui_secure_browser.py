@@ -9,7 +9,7 @@ from collections.abc import Iterator
 from typing import Any
 
 import pytest
-from test_ui_browser import CHROMIUM, CHROMIUM_ARGS, free_port, get_json
+from test_ui_browser import CHROMIUM, CHROMIUM_ARGS, free_port, get_json, wait_for_page
 
 from qpservo.security.certificates import Validity
 from qpservo.security.init import write_credentials
@@ -29,17 +29,7 @@ def secure_page_url(tmp_path_factory: pytest.TempPathFactory) -> Iterator[tuple[
         stack.start("serve", ["serve", "--robot", "panda", "--name", NAME])
         stack.start("ui", ["ui", "--port", str(port), "--name", NAME])
         url = f"http://127.0.0.1:{port}/"
-        deadline = time.monotonic() + 90
-        while True:
-            stack.check_alive()
-            try:
-                status = get_json(url + "api/state")["status"]
-                if status and status["state"] == "idle":
-                    break
-            except OSError:
-                pass
-            assert time.monotonic() < deadline, "the secure stack did not come up"
-            time.sleep(0.2)
+        wait_for_page(stack, url, lambda state: bool(state["status"] and state["status"]["state"] == "idle"))
         yield url, secure.operator_token()
 
 
