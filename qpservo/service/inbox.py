@@ -3,7 +3,10 @@
 Callbacks store the latest samples (the newest few images per camera as zero-copy
 views, the newest joint state and camera info) and every control message and rejection
 in order, then wake the worker; the worker `take`s it all at once as `Inputs`, with the
-frame pair `pick_pair` chooses.
+frame pair `pick_pair` chooses, but at most `CONTROLS_PER_TAKE` control messages: a flood
+of them is worked off over several ticks, each still publishing its command and status.
+Beyond `CONTROLS_KEPT` unread control messages a new one is refused (`INBOX_FULL`), never
+an older one (a stop behind a flood of targets) dropped.
 """
 
 from __future__ import annotations
@@ -19,6 +22,8 @@ from qpservo.service.pairing import pick_pair
 SIDES = ("left", "right")
 IMAGES_KEPT = 4
 CONTROLS_KEPT = 4096
+CONTROLS_PER_TAKE = 64
+INBOX_FULL = f"queue_full: the service has {CONTROLS_KEPT} unread control messages; this one was dropped"
 
 
 class Inbox:
@@ -34,7 +39,7 @@ class Inbox:
         self._joint_state_seq: int | None = None
         """The seq of the newest joint state taken (the one the worker holds)."""
         self._infos: dict[str, PinholeCamera] = {}
-        self._controls: deque[Control] = deque(maxlen=CONTROLS_KEPT)
+        self._controls: deque[Control] = deque()
         self._rejections: deque[tuple[str, str]] = deque(maxlen=CONTROLS_KEPT)
 
     def put_image(self, side: str, image: Image, arrival_mono_s: float) -> None:
@@ -56,10 +61,16 @@ class Inbox:
             self._infos[side] = camera
         self.wake.set()
 
-    def put_control(self, control: Control) -> None:
+    def put_control(self, control: Control) -> bool:
+        """Keep `control` for the worker; False (and a rejection) when `CONTROLS_KEPT` wait."""
         with self.lock:
-            self._controls.append(control)
+            kept = len(self._controls) < CONTROLS_KEPT
+            if kept:
+                self._controls.append(control)
+            else:
+                self._rejections.append((control.key, INBOX_FULL))
         self.wake.set()
+        return kept
 
     def reject(self, key: str, reason: str) -> None:
         with self.lock:
@@ -68,14 +79,16 @@ class Inbox:
 
     def take(self, mono_s: float, wall_s: float, stale_timeout_s: float) -> tuple[Inputs, list[tuple[str, str]]]:
         """Everything that arrived (as the core's `Inputs`, with the newest ready pair, whose
-        older frames are dropped) and the rejections, in order."""
+        older frames are dropped; the oldest `CONTROLS_PER_TAKE` control messages) and the
+        rejections, in order."""
         with self.lock:
             infos, self._infos = self._infos, {}
             joint_state, self._joint_state = self._joint_state, None
             if joint_state is not None:
                 self._joint_state_seq = joint_state[0].seq
-            controls = tuple(self._controls)
-            self._controls.clear()
+            controls = tuple(self._controls.popleft() for _ in range(min(len(self._controls), CONTROLS_PER_TAKE)))
+            if self._controls:
+                self.wake.set()  # the rest on the next tick
             rejections = list(self._rejections)
             self._rejections.clear()
             pairing = pick_pair(self._arrivals["left"], self._arrivals["right"], self._joint_state_seq, mono_s,

@@ -37,6 +37,7 @@ from qpservo.config import Config
 from qpservo.errors import InvalidInputError
 from qpservo.messages import (
     QueueReply,
+    TargetReply,
     decode_camera_info,
     decode_image,
     decode_joint_state,
@@ -49,7 +50,7 @@ from qpservo.perception.gripper import detector_params
 from qpservo.robot import RobotModel, RobotSpec
 from qpservo.service.core import ServoCore
 from qpservo.service.events import CONTROL_KEYS, Control, JointCommand, Outputs
-from qpservo.service.inbox import SIDES, Inbox
+from qpservo.service.inbox import INBOX_FULL, SIDES, Inbox
 from qpservo.transport import namespace
 
 JSON = zenoh.Encoding.APPLICATION_JSON
@@ -128,7 +129,10 @@ class ServoNode:
         self.inbox.put_joint_state(state, arrival_mono_s)
 
     def _on_control(self, key: str) -> Callback:
-        return lambda sample: self.inbox.put_control(Control(key, sample.payload.to_bytes()))
+        def callback(sample: zenoh.Sample) -> None:
+            self.inbox.put_control(Control(key, sample.payload.to_bytes()))  # when full, the inbox rejects it
+
+        return callback
 
     def _on_target_query(self, query: zenoh.Query) -> None:
         """A target sent as a `get`: queued like a put, answered by the worker once the core
@@ -137,7 +141,11 @@ class ServoNode:
         with self._replies_lock:
             self._pending[ticket] = query
         payload = query.payload.to_bytes() if query.payload is not None else b""
-        self.inbox.put_control(Control("target", payload, ticket))
+        if not self.inbox.put_control(Control("target", payload, ticket)):
+            with self._replies_lock:
+                self._pending.pop(ticket, None)
+            query.reply(f"{self.ns}/target", TargetReply(False, reason=INBOX_FULL).encode(), encoding=JSON)
+            query.drop()
 
     def _answer_config(self, query: zenoh.Query) -> None:
         query.reply(f"{self.ns}/config", encode({"robot": self.spec.name, **self.config.to_dict()}), encoding=JSON)
