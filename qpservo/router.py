@@ -63,6 +63,8 @@ def serve_forever(listen: list[str], stop: threading.Event, connect: list[str] |
 
 def run(args: argparse.Namespace) -> int:
     identity = identity_of(args)
+    if identity is not None and identity.mode != "router":
+        raise InvalidConfigError(f"a router runs as the router role, not --role {identity.role}")
     listen = args.listen or [DEFAULT_ENDPOINT if identity is None else SECURE_ENDPOINT]
     check_listen(listen, identity is not None, args.insecure)
     stop = threading.Event()

@@ -8,10 +8,12 @@ from collections.abc import Iterator
 import pytest
 import zenoh
 
+from qpservo.security.credentials import ENV_VARIABLE
 from qpservo.transport import make_config
 from qpservo_clients.launch import Stack
 
 os.environ.setdefault("MUJOCO_GL", "egl")
+os.environ.pop(ENV_VARIABLE, None)  # each test says whether its stack is secure, whatever the shell exports
 
 
 @pytest.fixture

@@ -28,25 +28,22 @@ from __future__ import annotations
 
 import dataclasses
 import json
-import tempfile
 import threading
 import time
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 import zenoh
 
 from qpservo.messages import ServiceStatus, encode_camera_info
-from qpservo.security.certificates import Validity
 from qpservo.security.credentials import SecureDir
-from qpservo.security.init import write_credentials
 from qpservo.transport import open_client
 from qpservo_clients.bench.stats import summarize
 from qpservo_clients.client import ServoClient
 from qpservo_clients.launch import Stack
 from qpservo_clients.scenarios import Step
 from qpservo_clients.scripted import click_pixels
+from qpservo_clients.secure_run import secure_environment, secure_variable
 from qpservo_sim.frame_publisher import FramePublisher
 from qpservo_sim.scene import Scene, load_scene
 from qpservo_sim.world import World
@@ -193,9 +190,9 @@ def bench_tls_cost(frames: int = 300, rate_hz: float = 30.0, resolution: tuple[i
     """`bench_image_to_command` on the plain path, then the same over mutual TLS with the
     router's access control (fresh credentials): the plain figures, the secure ones under
     `tls`, and `tls_cost_ms`, the difference of their p50 and p99 [ms]."""
-    plain = bench_image_to_command(frames, rate_hz, resolution, robots, stagger)
-    with tempfile.TemporaryDirectory(prefix="qpservo-bench-") as folder:
-        secure = write_credentials(Path(folder), [], Validity.days_from_now(1))
+    with secure_variable(None):  # the plain leg is plain whatever the shell says
+        plain = bench_image_to_command(frames, rate_hz, resolution, robots, stagger)
+    with secure_environment("") as secure:
         tls = bench_image_to_command(frames, rate_hz, resolution, robots, stagger, secure=secure)
     cost = {q: tls["image_to_command_ms"][q] - plain["image_to_command_ms"][q] for q in ("p50", "p99")}
     keep = ("image_to_command_ms", "service_arrival_to_publish_ms", "transport_ms")
