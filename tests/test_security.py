@@ -9,6 +9,7 @@ from __future__ import annotations
 import datetime as dt
 import json
 import stat
+import time
 from collections.abc import Iterator
 from pathlib import Path
 
@@ -22,9 +23,9 @@ from qpservo.security.certificates import Issued, Validity, issue, make_ca, writ
 from qpservo.security.credentials import SecureDir
 from qpservo.security.init import write_credentials
 from qpservo.security.roles import ROLE_NAMES, ROLES, access_control
-from qpservo.transport import make_config, open_client
+from qpservo.transport import free_loopback_endpoint, make_config, open_client
 from qpservo_clients.cli import main
-from qpservo_clients.launch import Stack
+from qpservo_clients.launch import Stack, wait_for_router
 
 
 def _certificate(path: Path) -> x509.Certificate:
@@ -146,3 +147,30 @@ def test_the_router_refuses_sessions_without_a_valid_certificate_of_its_ca(
     valid = issue(ca, "operator", ["operator"], Validity.days_from_now(1))
     write_issued(valid, tmp_path / "valid.crt", tmp_path / "valid.key")
     assert not _refused(_tls_client(endpoint, secure.ca, tmp_path / "valid.crt", tmp_path / "valid.key"))
+
+
+def test_routers_peer_with_their_certificates_and_each_applies_the_table(
+        secure_stack: tuple[Stack, Issued]) -> None:
+    """A second `qpservo router --secure --connect` joins the first; a target put by the
+    operator on one reaches a service-role subscriber on the other; the viewer's does not."""
+    stack, _ = secure_stack
+    assert stack.secure is not None
+    other = free_loopback_endpoint("tls")
+    stack.start("router2", ["router", "--listen", other, "--connect", stack.endpoint], connect=False)
+    wait_for_router(other, identity=stack.secure.identity("viewer"))
+    heard: list[bytes] = []
+    service = open_client([stack.endpoint], identity=stack.secure.identity("service"))
+    operator = open_client([other], identity=stack.secure.identity("operator"))
+    viewer = open_client([other], identity=stack.secure.identity("viewer"))
+    try:
+        service.declare_subscriber("qpservo/panda/target", lambda s: heard.append(s.payload.to_bytes()))
+        deadline = time.monotonic() + 10
+        while not heard and time.monotonic() < deadline:  # until the subscription crossed both routers
+            viewer.put("qpservo/panda/target", b'{"from": "viewer"}')
+            operator.put("qpservo/panda/target", b'{"from": "operator"}')
+            time.sleep(0.1)
+        time.sleep(0.3)
+        assert heard and set(heard) == {b'{"from": "operator"}'}
+    finally:
+        for session in (service, operator, viewer):
+            session.close()

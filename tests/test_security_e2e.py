@@ -111,6 +111,7 @@ def test_no_role_but_the_service_moves_the_robot(stack: Stack, operator: ServoCl
         moved = _rogue_motion(session, truth)
     finally:
         session.close()
+    print(f"{role}: a second of rogue velocity commands moved the robot {moved:.2e} rad")
     assert moved < 1e-3, f"the {role} role's velocity commands moved the robot {moved:.4f} rad"
 
 
@@ -122,6 +123,7 @@ def test_the_same_commands_from_the_service_role_do_move_it(stack: Stack, operat
         moved = _rogue_motion(session, truth)
     finally:
         session.close()
+    print(f"service: the same commands moved the robot {moved:.3f} rad")
     assert moved > 0.05
 
 
