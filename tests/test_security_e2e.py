@@ -167,8 +167,8 @@ def test_a_flood_of_targets_stays_bounded(stack: Stack, operator: ServoClient, t
     service = psutil.Process(stack.processes["serve"].pid)
     left, right = _click_above_ball(operator, truth, 0.25)
     operator.send_target(left, right, target_id="flood-base")  # replace: an active target to queue behind
-    arrivals: list[tuple[float, int]] = []
-    operator.subscribe(lambda s: arrivals.append((time.monotonic(), s.queue)))
+    published: list[tuple[float, int]] = []  # by the service's own stamps [s, wall]: its rate, not our reading's
+    operator.subscribe(lambda s: published.append((s.stamp, s.queue)))
     rss: list[int] = [service.memory_info().rss]
     sampling = threading.Event()
 
@@ -179,7 +179,7 @@ def test_a_flood_of_targets_stays_bounded(stack: Stack, operator: ServoClient, t
     sampler = threading.Thread(target=sample_rss)
     sampler.start()
     errors_before = len(operator.errors())
-    started = time.monotonic()
+    started, started_wall = time.monotonic(), time.time()
     for k in range(10_000):
         request = TargetRequest(f"flood-{k}", left, right, None, "queue", None, 2.0)
         operator.session.put(f"{NS}/target", encode_target(request))
@@ -189,15 +189,15 @@ def test_a_flood_of_targets_stays_bounded(stack: Stack, operator: ServoClient, t
     time.sleep(2.0)
     sampling.set()
     sampler.join()
-    window = [(t, q) for t, q in arrivals if started <= t <= started + flood_s + 2.0]
+    window = [(t, q) for t, q in published if started_wall <= t <= started_wall + flood_s + 2.0]
     refused = [e for e in operator.errors()[errors_before:] if str(e.get("reason", "")).startswith("queue_full")]
     assert flood_s < 1.5
     assert max(q for _, q in window) <= max_queue
     assert len(refused) > 0
     stamps = np.array([t for t, _ in window])
-    for edge in np.arange(started, started + flood_s + 1.5, 0.5):  # every half second: >= 5 statuses
+    for edge in np.arange(started_wall, started_wall + flood_s + 1.5, 0.5):  # every half second: >= 5 statuses
         in_window = np.count_nonzero((stamps >= edge) & (stamps < edge + 0.5))
-        assert in_window >= 5, f"status under 10 Hz at {edge - started:.1f} s"
+        assert in_window >= 5, f"status under 10 Hz at {edge - started_wall:.1f} s: {np.diff(stamps).max():.3f} s gap"
     assert (max(rss) - rss[0]) / 2**20 <= 50.0
     latencies = []
     for k in range(40):

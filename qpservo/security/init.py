@@ -57,7 +57,7 @@ def write_credentials(directory: Path, hosts: list[str], validity: Validity, for
     if existing and not force:
         raise InvalidConfigError(f"{directory} already holds credentials ({', '.join(existing[:3])}...): "
                                  "pass --force to replace them (every party then needs the new files)")
-    directory.mkdir(parents=True, exist_ok=True)
+    directory.mkdir(mode=0o700, parents=True, exist_ok=True)  # a new folder: its owner only
     ca = ca or make_ca(validity)
     folder.ca.write_bytes(ca.certificate_pem())
     for role in ROLE_NAMES:
