@@ -6,8 +6,9 @@ while each process's resident memory, threads and open file descriptors are samp
 
 The report gives, per process, the first, last and largest value of each and its slope,
 the least-squares line through the samples after the first `WARMUP_FRACTION` of the run
-(imports, caches and Zenoh's pools fill first) [per minute]: a leak shows as a steady
-positive slope, threads or descriptors growing with the targets served.
+(imports, caches, allocator arenas and Zenoh's pools fill first: in a 30-minute run the
+service grew 156 -> 204 MB in its first 5 minutes, then 0.01 MB/min) [per minute]: a leak
+shows as a steady positive slope, threads or descriptors growing with the targets served.
 """
 
 from __future__ import annotations
@@ -33,7 +34,7 @@ from qpservo_clients.secure_run import add_secure_argument, secure_environment
 HELP = "keep a live stack cycling targets for N minutes and report memory, threads and descriptors over time"
 PROCESSES = ("router", "sim", "serve")
 MEASURES = ("rss_mb", "threads", "fds")
-WARMUP_FRACTION = 0.1
+WARMUP_FRACTION = 1 / 3
 TARGET_TIMEOUT_S = 30.0
 LIFTS_M = (0.2, 0.08)
 
