@@ -68,9 +68,11 @@ class Soak:
     samples: dict[str, list[dict[str, float]]] = field(default_factory=lambda: {p: [] for p in PROCESSES})
     targets: dict[str, int] = field(default_factory=lambda: {"sent": 0, "converged": 0, "halted": 0,
                                                              "timed_out": 0, "refused": 0})
+    halts: dict[str, int] = field(default_factory=dict)
+    """Halted targets by the status's reason."""
 
     def summary(self) -> dict[str, Any]:
-        out: dict[str, Any] = {"targets": dict(self.targets)}
+        out: dict[str, Any] = {"targets": dict(self.targets), "halts": dict(self.halts)}
         for name, rows in self.samples.items():
             t = [r["t_s"] for r in rows]
             out[name] = {m: trend(t, [r[m] for r in rows]) for m in MEASURES} if len(rows) >= 2 else {}
@@ -131,6 +133,8 @@ def _cycle(client: ServoClient, goals: list[tuple[list[float], list[float]]], re
         if not ended and now - sent_at < TARGET_TIMEOUT_S:
             return current
         record.targets[status.state if ended and status is not None else "timed_out"] += 1
+        if ended and status is not None and status.state == "halted":
+            record.halts[str(status.reason)] = record.halts.get(str(status.reason), 0) + 1
     left, right = goals[record.targets["sent"] % len(goals)]
     target_id = f"soak-{record.targets['sent']}"
     record.targets["sent"] += 1
@@ -151,7 +155,7 @@ def run(args: argparse.Namespace) -> int:
         record = soak(args.minutes, args.every, progress=progress)
     print(file=sys.stderr)
     summary = record.summary()
-    print(f"targets: {summary['targets']}")
+    print(f"targets: {summary['targets']}, halted by reason: {summary['halts']}")
     print("| process | RSS first / last / max [MB] | RSS slope [MB/min] | threads first / last | "
           "threads slope [/min] | fds first / last | fds slope [/min] |")
     print("|---|---|---|---|---|---|---|")
