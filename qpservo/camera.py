@@ -36,7 +36,7 @@ and the projection Jacobian grows as `f / Z^2` towards the lens."""
 def _as_matrix(value: Any, shape: tuple[int, ...], name: str) -> np.ndarray:
     try:
         array = np.asarray(value, dtype=float)
-    except (TypeError, ValueError) as exc:
+    except (TypeError, ValueError, OverflowError) as exc:  # OverflowError: an integer beyond the float range
         raise InvalidCameraError(f"{name} must be a numeric array of shape {shape}") from exc
     if array.shape != shape:
         raise InvalidCameraError(f"{name} must have shape {shape}, got {array.shape}")

@@ -16,6 +16,7 @@ from pathlib import Path
 
 import zenoh
 
+from qpservo.security.roles import ROLES
 from qpservo.transport import make_config
 from qpservo_clients.launch import Stack
 
@@ -23,6 +24,9 @@ PACKAGE = Path(__file__).resolve().parents[1] / "qpservo"
 FORBIDDEN = ("truth", "perturb")
 ALLOWED_FUNCTIONS = {("messages.py", "encode_truth")}
 """The sim's `sim/truth` encoder lives with the other wire schemas."""
+ALLOWED_STRINGS = {("roles.py", "sim/truth")}
+"""The access control list names the key to grant it to the sim and eval roles only
+(`test_only_the_sim_and_eval_roles_have_rights_on_the_truth`)."""
 
 
 def _docstrings(tree: ast.AST) -> set[int]:
@@ -45,6 +49,7 @@ def _offending_strings(path: Path) -> list[str]:
             skip |= {id(n) for n in ast.walk(node)}
     return [f"{path.name}:{node.lineno}: {node.value!r}" for node in ast.walk(tree)
             if isinstance(node, ast.Constant) and isinstance(node.value, str) and id(node) not in skip
+            and (path.name, node.value) not in ALLOWED_STRINGS
             and any(word in node.value.lower() for word in FORBIDDEN)]
 
 
@@ -53,6 +58,12 @@ def test_no_controller_code_names_the_truth_or_the_perturbation() -> None:
     assert len(files) > 30  # the package was found
     offending = [line for f in files for line in _offending_strings(f)]
     assert offending == []
+
+
+def test_only_the_sim_and_eval_roles_have_rights_on_the_truth() -> None:
+    granted = {role.name for role in ROLES.values()
+               if any("truth" in key for keys in (role.put, role.subscribe, role.get, role.serve) for key in keys)}
+    assert granted == {"sim", "eval"}
 
 
 def test_the_static_check_sees_a_subscription_to_the_truth(tmp_path: Path) -> None:

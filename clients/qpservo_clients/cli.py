@@ -35,6 +35,8 @@ SUBCOMMANDS: dict[str, str] = {
     "ui": "qpservo_clients.ui.cli",
     "camera": "qpservo_clients.camera.cli",
     "calibrate": "qpservo_clients.calibrate.cli",
+    "secure": "qpservo.security.init",
+    "soak": "qpservo_clients.soak",
 }
 
 

@@ -35,7 +35,8 @@ from qpservo.messages import (
     encode_target,
     encode_trigger,
 )
-from qpservo.transport import JSON, make_config, namespace
+from qpservo.security.credentials import Identity
+from qpservo.transport import JSON, namespace, open_client
 
 ERRORS_KEPT = 10000
 LOG = logging.getLogger(__name__)
@@ -60,10 +61,13 @@ class ServoClient:
         connect: list[str] | None = None,
         zenoh_config: Path | None = None,
         session: zenoh.Session | None = None,
+        identity: Identity | None = None,
     ) -> None:
+        """Use `session`, or open one to `connect` (as `identity`'s role under `--secure`)."""
         self.ns = namespace(name)
         self._own_session = session is None
-        self.session = session or zenoh.open(make_config("client", connect=connect, config_file=zenoh_config))
+        self.session = session or open_client(connect, zenoh_config, identity)
+        self._role_hint = f"; or role {identity.role} may not do this under --secure" if identity is not None else ""
         self._lock = threading.Condition()
         self._status: ServiceStatus | None = None
         self._errors: deque[dict[str, Any]] = deque(maxlen=ERRORS_KEPT)
@@ -112,7 +116,7 @@ class ServoClient:
                 raise TargetRefusedError(f"target {request.id} refused by the service: {answer.reason}")
             return request.id
         raise ServoTimeoutError(f"no service answered {self.ns}/target within {timeout_s} s "
-                                f"(is `qpservo serve` running with this --name, on this router?)")
+                                f"(is `qpservo serve` running with this --name, on this router?{self._role_hint})")
 
     def gripper(self, action: str) -> None:
         """Open or close the gripper now (`{ns}/gripper`)."""

@@ -29,6 +29,7 @@ from tqdm import tqdm
 from qpservo.messages import ServiceStatus
 from qpservo_clients import atlas_eval, calibration_study, eval_report, robustness_study
 from qpservo_clients.evaluation import PAPER_SCENARIOS, paper_trials
+from qpservo_clients.secure_run import add_secure_argument, secure_environment
 from qpservo_clients.world_args import add_world_arguments, perturb_args, world_label
 
 HELP = "reproduce the paper's Panda experiments (Tables I-IV) and a calibration-error study, with a report"
@@ -56,9 +57,15 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--study", choices=("robustness",),
                         help="robustness: stereo IBVS vs PBVS vs pinv across each perturbation axis, lockstep and "
                              "real time (alone: no paper trials)")
+    add_secure_argument(parser)
 
 
 def run(args: argparse.Namespace) -> int:
+    with secure_environment(args.secure):  # --secure: every process of the run as its role, over mutual TLS
+        return _run(args)
+
+
+def _run(args: argparse.Namespace) -> int:
     n = 1 if args.quick else args.trials
     if n < 1:
         print("qpservo eval: --trials must be >= 1", file=sys.stderr)

@@ -28,7 +28,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--camera-info", nargs="+", type=Path, metavar="FILE",
                         help="use these cameras instead of the published camera info: one stereo file "
                              "(e.g. from `qpservo calibrate`) or LEFT RIGHT files (.json, .yaml)")
-    add_zenoh_arguments(parser)
+    add_zenoh_arguments(parser, "service")
 
 
 def run(args: argparse.Namespace) -> int:

@@ -61,7 +61,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "their camera info (cameras.json, cameras.yaml) and per-frame truth (frames.jsonl)")
     parser.add_argument("--snapshot", type=Path, metavar="DIR",
                         help="write both views of the start pose as PNGs into DIR and exit")
-    add_zenoh_arguments(parser)
+    add_zenoh_arguments(parser, "sim")
 
 
 def _snapshot(robot: str, scene: str, out_dir: Path) -> int:

@@ -45,7 +45,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="also estimate fx, fy, cx, cy and k1 (default: keep the published intrinsics)")
     parser.add_argument("--seed", type=int, default=0, help="seed of the pose planner")
     parser.add_argument("--force", action="store_true", help="run even though a service seems to be running")
-    add_zenoh_arguments(parser)
+    add_zenoh_arguments(parser, "service")
 
 
 def run(args: argparse.Namespace) -> int:

@@ -43,7 +43,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="pace the pairs at HZ (default: a video's own frame rate; devices: as delivered)")
     parser.add_argument("--loop", action="store_true", help="replay the videos from the start at their end")
     parser.add_argument("--frames", type=int, metavar="N", help="stop after N pairs")
-    add_zenoh_arguments(parser)
+    add_zenoh_arguments(parser, "sim")
 
 
 def run(args: argparse.Namespace) -> int:
