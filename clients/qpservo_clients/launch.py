@@ -45,20 +45,42 @@ class Stack:
     Child processes get SIGTERM (the service then brakes and sends zero velocity), then
     SIGKILL after `grace_s`. Their output goes to `log_dir` when given. `secure` (default:
     the folder `QPSERVO_SECURE` names, if any) makes the whole stack secure.
+
+    One stack is one host's processes: `host` prefixes every command (e.g. `ip netns exec
+    NS`, a network namespace a test made), `listen` adds router endpoints other hosts reach
+    it on, and `peers` are other hosts' routers it joins (`qpservo router --connect`).
     """
 
-    def __init__(self, log_dir: Path | None = None, grace_s: float = 5.0, secure: SecureDir | None = None) -> None:
+    def __init__(self, log_dir: Path | None = None, grace_s: float = 5.0, secure: SecureDir | None = None,
+                 host: Sequence[str] = (), listen: Sequence[str] = (), peers: Sequence[str] = ()) -> None:
         self.secure = secure or secure_dir(os.environ.get(ENV_VARIABLE))
         self.endpoint = free_loopback_endpoint("tcp" if self.secure is None else "tls")
         self.log_dir = log_dir
         self.grace_s = grace_s
+        self.host, self.listen, self.peers = list(host), list(listen), list(peers)
         self.processes: dict[str, subprocess.Popen[bytes]] = {}
         self._logs: list[object] = []
 
     def __enter__(self) -> Stack:
-        self.start("router", ["router", "--listen", self.endpoint], connect=False)
-        wait_for_router(self.endpoint, identity=self.identity("viewer"))
+        self.start_router()
         return self
+
+    def start_router(self) -> None:
+        """Start (or restart) the router and wait until it answers."""
+        arguments = ["router", *(a for ep in [self.endpoint, *self.listen] for a in ("--listen", ep)),
+                     *(a for ep in self.peers for a in ("--connect", ep))]
+        self.start("router", arguments, connect=False)
+        if not self.host:
+            wait_for_router(self.endpoint, identity=self.identity("viewer"))
+            return
+        secure = f", identity=secure_dir({str(self.secure.path)!r}).identity('viewer')" if self.secure else ""
+        probe = subprocess.run(
+            [*self.host, sys.executable, "-c", "from qpservo.security.credentials import secure_dir; "
+             f"from qpservo_clients.launch import wait_for_router; wait_for_router({self.endpoint!r}{secure})"],
+            capture_output=True, text=True)
+        if probe.returncode != 0:
+            raise LaunchError(f"no router answered on {self.endpoint} on host {' '.join(self.host)}: "
+                              f"{probe.stderr.strip()[-300:]}")
 
     def identity(self, role: str) -> Identity | None:
         """Role `role`'s credentials for a session of the caller's (None when not secure)."""
@@ -70,7 +92,7 @@ class Stack:
     def start(self, name: str, arguments: Sequence[str], connect: bool = True) -> subprocess.Popen[bytes]:
         """Run `qpservo ARGUMENTS` (with `--connect` to the router, and `--secure` when the
         stack is secure: the subcommand's own role) as process `name`."""
-        command = [sys.executable, "-m", "qpservo_clients.cli", *arguments]
+        command = [*self.host, sys.executable, "-m", "qpservo_clients.cli", *arguments]
         if connect:
             command += ["--connect", self.endpoint]
         if self.secure is not None:
