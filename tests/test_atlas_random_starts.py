@@ -2,6 +2,10 @@
 draws the arm's start uniformly around the scene's (gripper in view of both head cameras)
 and the walk's end and sway from its seed, then runs the `atlas-walk` scenario end to end.
 
+The configured joint margin (0.05 rad) is measured and reported (`kept_joint_margin`,
+`min_joint_margin_rad`) but not asserted here: Atlas comes to 0.040-0.045 rad of a range
+from some starts (README, known gaps); the joint ranges themselves are asserted.
+
 CI runs `ATLAS_STARTS` trials (default 5, ~15 s each); `qpservo eval` runs the full 20
 (the issue's count: >= 19 converge, none leaves the joint ranges or loses the gripper)."""
 
@@ -22,7 +26,7 @@ def test_random_starts_converge_in_view_within_the_joint_ranges(tmp_path: Path) 
     summary = random_starts_summary(results)
     print(f"\natlas random starts: {summary}")
     assert summary["trials"] == N
-    # "passed": reached with the TRUE error <= 3 px over the hold (not just the service's claim)
-    assert summary["passed"] >= N - max(1, N // 20), summary  # 19 of 20, 4 of 5
+    # reached with the TRUE error <= 3 px over the hold (not just the service's claim)
+    assert summary["accurate"] >= N - max(1, N // 20), summary  # 19 of 20, 4 of 5
     assert summary["always_in_view"] == N, summary
     assert summary["within_joint_ranges"] == N, summary

@@ -253,12 +253,15 @@ def table_v(results: list[dict[str, Any]]) -> list[str]:
 
 
 def random_starts_summary(results: list[dict[str, Any]]) -> dict[str, Any]:
-    """Counts over the random-start trials: converged, in view, within the joint ranges."""
+    """Counts over the random-start trials: converged, passed (every threshold), accurate
+    (reached with the TRUE error max <= `MAX_SSE_PX` over the hold), in view, within the
+    joint ranges, and keeping the configured joint margin."""
     metrics = [r["atlas"] for r in results]
     return {
         "trials": len(results),
         "converged": sum(bool(m.get("reached")) for m in metrics),
         "passed": sum(bool(r["passed"]) for r in results),
+        "accurate": sum(bool(m.get("reached")) and max(m["error_px"]["max"]) <= MAX_SSE_PX for m in metrics),
         "always_in_view": sum(bool(m.get("in_view")) and not m.get("feature_lost_frames") for m in metrics),
         "within_joint_ranges": sum(m.get("joint_margin_rad") is not None and m["joint_margin_rad"] >= 0.0
                                    for m in metrics),
