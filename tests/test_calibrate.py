@@ -1,6 +1,7 @@
 """`qpservo calibrate` against a sim whose published camera poses are wrong.
 
-The sim publishes each camera 30 mm / 3 deg off (rendering stays true); calibration moves
+The sim publishes each camera 30 mm / 3 deg off and adds image noise (`--perturb`: the
+rendering stays true); calibration moves
 the Panda through still poses and must recover each TRUE camera pose (sim truth,
 evaluation only) within 5 mm and 0.5 deg; the service then reaches a target with the
 calibrated cameras given to it (`serve --camera-info`).
@@ -27,13 +28,21 @@ from qpservo_sim.calibration import perturb_camera
 from qpservo_sim.kinematic import stereo_cameras
 from qpservo_sim.world import World
 
+WRONG_CAMERAS = """seed = 5
+[cameras]
+position_error_m = 0.03
+rotation_error_deg = 3.0
+[images]
+noise_std = 2.0
+"""
+
 
 @pytest.mark.slow
 def test_calibrate_recovers_true_camera_poses_and_the_service_reaches_targets_with_them(tmp_path: Path) -> None:
-    out = tmp_path / "cams.json"
+    out, perturb = tmp_path / "cams.json", tmp_path / "wrong_cameras.toml"
+    perturb.write_text(WRONG_CAMERAS)
     with Stack(log_dir=tmp_path) as stack:
-        stack.start("sim", ["sim", "panda", "--scene", "ball-1", "--lockstep", "--calib-error-mm", "30",
-                            "--calib-error-deg", "3", "--seed", "5"])
+        stack.start("sim", ["sim", "panda", "--scene", "ball-1", "--lockstep", "--perturb", str(perturb)])
         with ServoClient(connect=[stack.endpoint]) as client:
             truth = sim_truth(client)
             calibrate = subprocess.run(
@@ -46,6 +55,7 @@ def test_calibrate_recovers_true_camera_poses_and_the_service_reaches_targets_wi
                 true_T = np.asarray(truth["cameras"][side]["T_world_camera"])
                 error_m, error_deg = pose_difference(calibrated[side].T_parent_cam, true_T)
                 assert error_m <= 0.005 and error_deg <= 0.5, f"{side}: {error_m * 1e3:.1f} mm, {error_deg:.2f} deg"
+                print(f"\npanda {side}: calibrated pose {error_m * 1e3:.2f} mm / {error_deg:.3f} deg from the true one")
 
             stack.start("serve", ["serve", "--robot", "panda", "--camera-info", str(out)])
             client.wait_until(lambda s: s.state == "idle", 60)
@@ -60,13 +70,13 @@ def test_calibrate_recovers_true_camera_poses_and_the_service_reaches_targets_wi
 
 @pytest.mark.slow
 def test_calibrate_recovers_atlas_head_cameras_relative_to_the_head_while_it_walks(tmp_path: Path) -> None:
-    out = tmp_path / "atlas.json"
+    out, perturb = tmp_path / "atlas.json", tmp_path / "wrong_cameras.toml"
+    perturb.write_text(WRONG_CAMERAS)
     world = World("atlas-walk")  # evaluation side: the true cameras on the head
     true_cameras = dict(zip(SIDES, world.camera_models(), strict=True))
     world.close()
     with Stack(log_dir=tmp_path) as stack:
-        stack.start("sim", ["sim", "atlas", "--lockstep", "--calib-error-mm", "30", "--calib-error-deg", "3",
-                            "--seed", "5"])
+        stack.start("sim", ["sim", "atlas", "--lockstep", "--perturb", str(perturb)])
         calibrate = subprocess.run(
             [sys.executable, "-m", "qpservo_clients.cli", "calibrate", "atlas", "--poses", "12",
              "--out", str(out), "--connect", stack.endpoint], capture_output=True, text=True, timeout=300)
@@ -76,6 +86,7 @@ def test_calibrate_recovers_atlas_head_cameras_relative_to_the_head_while_it_wal
         assert calibrated[side].parent_frame == true_cameras[side].parent_frame == "head"
         error_m, error_deg = pose_difference(calibrated[side].T_parent_cam, true_cameras[side].T_parent_cam)
         assert error_m <= 0.005 and error_deg <= 0.5, f"{side}: {error_m * 1e3:.1f} mm, {error_deg:.2f} deg"
+        print(f"\natlas {side}: calibrated pose {error_m * 1e3:.2f} mm / {error_deg:.3f} deg from the true one")
 
 
 def _true_pixel(camera: PinholeCamera, T_world_cam: np.ndarray, point_world: np.ndarray) -> tuple[float, float]:
