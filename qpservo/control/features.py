@@ -38,7 +38,7 @@ import numpy as np
 
 from qpservo.camera import MIN_DEPTH_M, PinholeCamera
 from qpservo.errors import DegenerateFeatureError, InvalidCameraError, InvalidInputError
-from qpservo.geometry import line_angle, skew_stack, wrap_line_angle
+from qpservo.geometry import line_angle, wrap_line_angle
 from qpservo.robot import WORLD_FRAME, RobotModel
 
 MIN_FINGERTIP_SEPARATION_PX = 1.0
@@ -174,31 +174,54 @@ class StereoView:
     """The model's fingertips in every camera at the robot's configuration, computed once
     per control period (`update`) and shared by the image task and the image limits.
 
-    Site and body ids are looked up once; the fingertip Jacobians (shared by the cameras)
-    and each moving camera's mount Jacobian are written by `mujoco.mj_jac` into arrays
-    kept from frame to frame. Each update makes a new `model` (earlier ones stay valid)."""
+    Site and body ids are looked up once; every Jacobian is written by `mujoco.mj_jac` into
+    arrays kept from frame to frame: the fingertips' (shared by the cameras) and, per moving
+    camera, the fingertips' as points carried by the camera's mount body, whose difference
+    is their velocity relative to the camera (module docstring: `J_P - J_c,lin + [P - p_c]_x
+    J_c,ang` is `J_P` less the Jacobian of the point `P` fixed to the mount body). Pixels and
+    pixel Jacobians then follow for every camera and fingertip at once,
+
+        d(u, v)/dq = (F R_cw[:2] - (u - c_u, v - c_v) R_cw[2]) / Z  dP/dq,
+
+    `F = diag(fx, fy)`, `R_cw = R_wc^T` (the projection's derivative, module docstring).
+    Each update makes a new `model` (earlier ones stay valid)."""
 
     def __init__(self, robot: RobotModel, cameras: Sequence[PinholeCamera]) -> None:
         self.robot = robot
         self.cameras = tuple(cameras)
         self.model: ModelView | None = None
-        m = robot.model
+        m, c = robot.model, len(self.cameras)
         self._sites = np.array([robot.frame_id(site)[1] for site in robot.spec.fingertip_sites])
         self._site_bodies = [int(m.site_bodyid[s]) for s in self._sites]
-        self._mounts = [_Mount(robot, camera) for camera in self.cameras]
-        self._J_tips = np.zeros((2, 3, m.nv))
-        self._J_mount = np.zeros((2, 3, m.nv))  # linear, angular of a mount body's origin
-        self._mount_bodies = sorted({mount.body for mount in self._mounts if mount.frame is not None})
+        mounts = [_Mount(robot, camera) for camera in self.cameras]
         self._image_size = np.array([[c.width, c.height] for c in self.cameras], dtype=float)
         self._focal_px = np.array([0.5 * (c.fx + c.fy) for c in self.cameras])
         self._focal = np.array([[c.fx, c.fy] for c in self.cameras])
         self._centre = np.array([[c.cx, c.cy] for c in self.cameras])
-        # cameras fixed in the world: their poses, and the fingertip Jacobians (kept arrays) as they are
-        self._fixed = None if any(mount.frame is not None for mount in self._mounts) else (
-            np.array([mount.p_parent_cam for mount in self._mounts]),
-            np.array([mount.R_parent_cam for mount in self._mounts]),
-            self._J_tips[None],
-        )
+        self._J_tips = np.zeros((2, 3, m.nv))
+        self._J_carried = np.zeros((3, m.nv))
+        # the mount frames' poses in the world, (c, 3) and (c, 3, 3): world mounts set once
+        # to the camera pose (T_parent_cam is the world pose), the others each frame
+        self._p_wf = np.array([mount.p_parent_cam if mount.frame is None else np.zeros(3) for mount in mounts])
+        self._R_wf = np.array([mount.R_parent_cam if mount.frame is None else np.eye(3) for mount in mounts])
+        self._p_fc = np.array([np.zeros(3) if mount.frame is None else mount.p_parent_cam for mount in mounts])
+        self._R_fc = np.array([np.eye(3) if mount.frame is None else mount.R_parent_cam for mount in mounts])
+        self._moving = [(i, mount.frame[0] == "site", mount.frame[1], mount.body)
+                        for i, mount in enumerate(mounts) if mount.frame is not None]
+        moving = {i for i, *_ in self._moving}
+        self._world_cameras = [i for i in range(c) if i not in moving]
+        if self._moving:
+            self._dP_w = np.zeros((c, 2, 3, m.nv))  # per camera: the fingertips' relative velocities
+        else:  # every camera fixed: the poses and the fingertip Jacobians as they are
+            self._dP_w = self._J_tips[None]
+            self._set_poses(self._R_wf, self._p_wf)
+
+    def _set_poses(self, R_wc: np.ndarray, p_wc: np.ndarray) -> None:
+        """The cameras' optical frames in the world (c, 3, 3), (c, 3), and what the pixel
+        Jacobians take from them: `R_wc`, `p_wc`, `F R_cw[:2]` (c, 2, 3), `R_cw[2]` (c, 3)."""
+        self._R_wc, self._p_wc = R_wc, p_wc
+        self._FR = self._focal[:, :, None] * np.swapaxes(R_wc[:, :, :2], 1, 2)
+        self._r3 = R_wc[:, :, 2]
 
     @property
     def views(self) -> tuple[CameraView, ...]:
@@ -218,44 +241,31 @@ class StereoView:
         P_w = d.site_xpos[self._sites]
         for k in range(2):
             mujoco.mj_jac(m, d, self._J_tips[k], None, P_w[k], self._site_bodies[k])
-        p_wc, R_wc, dP_w = self._camera_poses(P_w)
-        P_cam = (P_w[None] - p_wc[:, None]) @ R_wc  # (c, 2, 3): R_wc^T (P - p_c) per camera
+        if self._moving:
+            self._move_cameras(P_w)
+        P_cam = (P_w[None] - self._p_wc[:, None]) @ self._R_wc  # (c, 2, 3): R_wc^T (P - p_c) per camera
         Z = P_cam[..., 2:]
         if not (Z > MIN_DEPTH_M).all():
             raise InvalidCameraError(
                 f"points must be in front of the camera (Z > {MIN_DEPTH_M} m), got Z = {Z.ravel().tolist()}"
             )
-        xy = P_cam[..., :2] / Z
-        # d(u, v)/dP_cam = [[fx/Z, 0, -fx X/Z^2], [0, fy/Z, -fy Y/Z^2]]: d(u, v) = f (dXY - xy dZ) / Z
-        dP_cam = np.swapaxes(R_wc, 1, 2)[:, None] @ dP_w
-        J = (self._focal[:, None] / Z)[..., None] * (dP_cam[:, :, :2] - xy[..., None] * dP_cam[:, :, 2:])
-        px = self._focal[:, None] * xy + self._centre[:, None]
-        self.model = ModelView(px, J, P_cam, self._image_size, self._focal_px)
+        uv = self._focal[:, None] * P_cam[..., :2] / Z  # (c, 2, 2): pixels less the principal point
+        M = (self._FR[:, None] - uv[..., None] * self._r3[:, None, None]) / Z[..., None]  # (c, 2, 2, 3)
+        self.model = ModelView(uv + self._centre[:, None], M @ self._dP_w, P_cam, self._image_size, self._focal_px)
 
-    def _camera_poses(self, P_w: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Each camera's optical frame in the world (c, 3), (c, 3, 3), and the fingertips'
-        velocities relative to it, `dP/dq` (c, 2, 3, nv) (module docstring). The relative
-        velocity is the same for every point of a mount body: with `o` its origin,
-        `J_c,lin = J_o,lin - [p_c - o]_x J_ang`, so `J_P - J_c,lin + [P - p_c]_x J_ang =
-        J_P - J_o,lin + [P - o]_x J_ang`, one `mj_jac` per body."""
-        if self._fixed is not None:
-            return self._fixed
-        d, c = self.robot.data, len(self.cameras)
-        p_wc, R_wc = np.empty((c, 3)), np.empty((c, 3, 3))
-        relative = {-1: self._J_tips}  # by mount body (-1: the world)
-        J_lin, J_ang = self._J_mount
-        for body in self._mount_bodies:
-            mujoco.mj_jac(self.robot.model, d, J_lin, J_ang, d.xpos[body], body)
-            relative[body] = self._J_tips - J_lin + skew_stack(P_w - d.xpos[body]) @ J_ang
-        for i, mount in enumerate(self._mounts):
-            if mount.frame is None:
-                p_wc[i], R_wc[i] = mount.p_parent_cam, mount.R_parent_cam
-                continue
-            kind, idx = mount.frame
-            p_wf, R_wf = (d.site_xpos[idx], d.site_xmat[idx]) if kind == "site" else (d.xpos[idx], d.xmat[idx])
-            R_wf = R_wf.reshape(3, 3)
-            p_wc[i], R_wc[i] = p_wf + R_wf @ mount.p_parent_cam, R_wf @ mount.R_parent_cam
-        return p_wc, R_wc, np.stack([relative[mount.body] for mount in self._mounts])
+    def _move_cameras(self, P_w: np.ndarray) -> None:
+        """The moving cameras' poses, and the fingertips' velocities relative to each camera
+        (`_dP_w`), from this frame's kinematics."""
+        m, d = self.robot.model, self.robot.data
+        for i, is_site, idx, body in self._moving:
+            self._p_wf[i] = d.site_xpos[idx] if is_site else d.xpos[idx]
+            self._R_wf[i] = (d.site_xmat[idx] if is_site else d.xmat[idx]).reshape(3, 3)
+            for k in range(2):
+                mujoco.mj_jac(m, d, self._J_carried, None, P_w[k], body)
+                np.subtract(self._J_tips[k], self._J_carried, out=self._dP_w[i, k])
+        for i in self._world_cameras:  # the fingertips' own velocities
+            self._dP_w[i] = self._J_tips
+        self._set_poses(self._R_wf @ self._R_fc, self._p_wf + (self._R_wf @ self._p_fc[..., None])[..., 0])
 
     def angle_defined(self, measured_px: Sequence[np.ndarray]) -> bool:
         """Whether the angle is servoed this frame: in every camera both the measured
