@@ -19,6 +19,7 @@ QP rows on `dq = v dt` are `box_constraint` (the same rows as mink's velocity li
   (`f L / Z`), i.e. the finger line stays within `acos(ratio)` of every image plane,
   so neither marker hides behind the other and the angle feature stays defined (the
   paper assumes this; here it is enforced). Linearised like the field of view.
+* `image_rows`: both image limits' rows at once (what the compiled QP takes).
 
 The image rows are built each frame about the MEASURED fingertip pixels (a model pixel can
 be tens of pixels off with calibration error, and one outside the image would block a
@@ -32,6 +33,7 @@ state between frames.
 from __future__ import annotations
 
 import abc
+import math
 
 import mink
 import numpy as np
@@ -104,44 +106,66 @@ class PositionLimit(JointVelocityBoxLimit):
         super().__init__(robot)
         self.margin_rad = margin_rad
         self.a_max = robot.spec.acceleration_limits_rad_s2
+        # the distances left, d = max(sign q + offset, 0): (q_max - margin - q, q - q_min - margin)
+        self._sign = np.array([[-1.0], [1.0]])
+        self._offset = np.array([robot.q_max - margin_rad, -(robot.q_min + margin_rad)])
+        self._two_over_a = 2.0 / self.a_max
 
     def velocity_bounds(self, configuration: mink.Configuration, dt: float) -> tuple[np.ndarray, np.ndarray]:
-        q = configuration.q[self.robot.controlled_qpos]
-        d_hi = np.maximum(self.robot.q_max - self.margin_rad - q, 0.0)
-        d_lo = np.maximum(q - (self.robot.q_min + self.margin_rad), 0.0)
-        a = self.a_max
-        return -a * (np.sqrt(dt**2 + 2 * d_lo / a) - dt), a * (np.sqrt(dt**2 + 2 * d_hi / a) - dt)
+        d = np.maximum(self._sign * configuration.data.qpos[self.robot.controlled_qpos] + self._offset, 0.0)
+        v = self.a_max * (np.sqrt(dt**2 + d * self._two_over_a) - dt)  # (2, n): toward q_max, toward q_min
+        return -v[1], v[0]
+
+
+def image_rows(
+    view: ModelView, pixels: np.ndarray, margin_px: float, ratio: float, gain: float, columns: Columns
+) -> tuple[np.ndarray, np.ndarray]:
+    """`G dq <= h` of both image limits on `columns`, linearised about `pixels` (c, 2, 2: the
+    measured fingertips, or the model's) with the model's Jacobian, in one pass:
+
+    * rows `0 .. 8c`, the field of view: each fingertip `margin_px` inside every image,
+      `+-J_px dq <= max(gain (bound - px), 0)`, `+J_px` rows for every camera, fingertip and
+      axis, then the `-J_px` rows;
+    * rows `8c .. 9c`, the separation: the fingertips `ratio f L / Z` apart in every image,
+      `L` and `Z` the model's, `d separation = (delta / |delta|)^T (J_a - J_b) dq >=
+      -gain (separation - required)`, one row per camera."""
+    J = view.J[..., columns]
+    c, n = len(J), J.shape[-1]
+    G, h = np.empty((9 * c, n)), np.empty(9 * c)
+    G[: 4 * c] = J.reshape(4 * c, n)
+    np.negative(G[: 4 * c], out=G[4 * c : 8 * c])
+    px = pixels.ravel()  # the bounds' rows: (c, fingertip, u/v) as J's
+    np.subtract(np.repeat(view.image_size, 2, axis=0).ravel() - (0.5 + margin_px), px, out=h[: 4 * c])
+    np.subtract(px, margin_px - 0.5, out=h[4 * c : 8 * c])
+    # per camera, in Python floats (two cameras: cheaper than arrays of two)
+    weights, h_sep = [], []
+    for (a, b), (P_a, P_b), f_px in zip(pixels.tolist(), view.P_cam.tolist(), view.focal_px.tolist(), strict=True):
+        du, dv = a[0] - b[0], a[1] - b[1]
+        separation = math.hypot(du, dv)
+        required = ratio * f_px * math.dist(P_a, P_b) / (0.5 * (P_a[2] + P_b[2]))
+        su, sv = du / max(separation, 1e-9), dv / max(separation, 1e-9)
+        weights.append((-su, -sv, su, sv))  # (delta / |delta|)^T (J_b - J_a)
+        h_sep.append(separation - required)
+    G[8 * c :] = (np.array(weights)[:, None] @ J.reshape(c, 4, n))[:, 0]
+    h[8 * c :] = h_sep
+    h *= gain
+    return G, np.maximum(h, 0.0, out=h)
 
 
 def field_of_view_rows(
     view: ModelView, pixels: np.ndarray, margin_px: float, gain: float, columns: Columns
 ) -> tuple[np.ndarray, np.ndarray]:
-    """`G dq <= h` keeping each fingertip `margin_px` inside every image, linearised about
-    `pixels` (c, 2, 2: the measured fingertips, or the model's) with the model's Jacobian on
-    `columns`: `+-J_px dq <= max(gain (bound - px), 0)`, 8 rows per camera."""
-    J = view.J[..., columns]
-    J = J.reshape(-1, J.shape[-1])
-    hi = view.image_size[:, None, :] - 0.5 - margin_px
-    h = gain * np.concatenate([(hi - pixels).ravel(), (pixels - (margin_px - 0.5)).ravel()])
-    return np.concatenate([J, -J]), np.maximum(h, 0.0)
+    """The field-of-view rows of `image_rows`, 8 per camera."""
+    G, h = image_rows(view, pixels, margin_px, 0.0, gain, columns)
+    return G[: 8 * len(pixels)], h[: 8 * len(pixels)]
 
 
 def separation_rows(
     view: ModelView, pixels: np.ndarray, ratio: float, gain: float, columns: Columns
 ) -> tuple[np.ndarray, np.ndarray]:
-    """`G dq <= h` keeping the fingertips `ratio f L / Z` apart in every image (one row per
-    camera), linearised about `pixels` (as `field_of_view_rows`), `L` and `Z` the model's:
-    `d separation = (delta / |delta|)^T (J_a - J_b) dq >= -gain (separation - required)`."""
-    P = view.P_cam
-    tips_m = P[:, 0] - P[:, 1]
-    length_m = np.sqrt((tips_m * tips_m).sum(axis=1))
-    required = ratio * view.focal_px * length_m / (0.5 * (P[:, 0, 2] + P[:, 1, 2]))
-    delta = pixels[:, 0] - pixels[:, 1]
-    separation = np.hypot(delta[:, 0], delta[:, 1])
-    direction = delta / np.maximum(separation, 1e-9)[:, None]
-    J = view.J[..., columns]
-    G = -np.einsum("ca,can->cn", direction, J[:, 0] - J[:, 1])
-    return G, np.maximum(gain * (separation - required), 0.0)
+    """The separation rows of `image_rows`, one per camera."""
+    G, h = image_rows(view, pixels, 0.0, ratio, gain, columns)
+    return G[8 * len(pixels) :], h[8 * len(pixels) :]
 
 
 class FieldOfViewLimit(mink.Limit):

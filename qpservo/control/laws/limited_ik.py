@@ -39,7 +39,7 @@ from qpservo.config import ControllerConfig
 from qpservo.control.box_qp import BoxQP
 from qpservo.control.features import ModelView
 from qpservo.control.laws.law import Frame, LawResult, QPRecord
-from qpservo.control.limits import field_of_view_rows, separation_rows
+from qpservo.control.limits import image_rows
 from qpservo.control.qp_backends import QPSolver
 from qpservo.control.shaping import Box
 from qpservo.control.status import StatusCode
@@ -73,10 +73,11 @@ def active_limits(
 ) -> tuple[str, ...]:
     """`box:joint` for each joint at a bound of a box, and each limit with a row `G dq >= h - tol dt`."""
     active: list[str] = []
-    for label, (lo, hi) in boxes.items():
-        hit = (v <= lo + tol) | (v >= hi - tol)
-        if hit.any():
-            active += [f"{label}:{joint_names[i]}" for i in np.flatnonzero(hit)]
+    lo, hi = np.array([box[0] for box in boxes.values()]), np.array([box[1] for box in boxes.values()])
+    hit = (v <= lo + tol) | (v >= hi - tol)  # (boxes, joints)
+    if hit.any():
+        labels = list(boxes)
+        active += [f"{labels[b]}:{joint_names[j]}" for b, j in zip(*np.nonzero(hit), strict=True)]
     if len(rows.h):
         touching = set(rows.names[rows.G @ dq >= rows.h - tol * dt_s])
         active += [name for name in IMAGE_LIMITS if name in touching]
@@ -145,13 +146,12 @@ class LimitedIK:
         H.flat[:: len(self.dofs) + 1] += self._diagonal + task.lm_damping * float(r @ r)
         g = r @ WJ + self._posture_weight * (q[self.qpos] - posture_q[self.qpos])
         lb, ub = frame.box[0] * dt, frame.box[1] * dt
-        pixels = frame.fingertips_px
-        G_fov, h_fov = field_of_view_rows(view, pixels, c.fov_margin_px, c.fov_gain, self.dofs)
-        G_sep, h_sep = separation_rows(view, pixels, c.min_fingertip_separation_ratio, c.fov_gain, self.dofs)
-        G, h = np.concatenate([G_fov, G_sep]), np.concatenate([h_fov, h_sep])
+        G, h = image_rows(view, frame.fingertips_px, c.fov_margin_px, c.min_fingertip_separation_ratio, c.fov_gain,
+                          self.dofs)
         names = self._row_names.get(len(h))
         if names is None:
-            names = self._row_names[len(h)] = np.array(["fov"] * len(h_fov) + ["separation"] * len(h_sep))
+            cameras = len(h) // 9
+            names = self._row_names[len(h)] = np.array(["fov"] * (8 * cameras) + ["separation"] * cameras)
         keep = reachable_rows(G, h, lb, ub, ACTIVE_TOL * dt)
         G, h = G[keep], h[keep]
         return BoxQP(H, g, lb, ub, G, h), ImageRows(names[keep], G, h)
