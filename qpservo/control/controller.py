@@ -106,6 +106,7 @@ class Controller:
         v_max = robot.spec.velocity_limits_rad_s
         self._velocity_box: Box = (-v_max, v_max)
         self.view = StereoView(robot, cameras)
+        self._distorted = tuple(camera.has_distortion for camera in cameras)  # else measured pixels are ideal
         self.target: StereoTarget | None = None
         self.last_qp: QPRecord | None = None
         self._target_s: np.ndarray | None = None
@@ -190,8 +191,8 @@ class Controller:
         if any(px is None for px in observation.fingertips_px):
             return LawResult(StatusCode.FEATURE_LOST), unmeasured, False
         measured = [
-            camera.undistort_pixels(check_fingertips(px))
-            for camera, px in zip(self.cameras, observation.fingertips_px, strict=True)
+            camera.undistort_pixels(check_fingertips(px)) if distorted else check_fingertips(px)
+            for camera, distorted, px in zip(self.cameras, self._distorted, observation.fingertips_px, strict=True)
             if px is not None
         ]
         try:

@@ -97,6 +97,7 @@ class _OSQPWorkspace:
         self.p_rows, self.p_cols = np.triu_indices(n)
         order = np.lexsort((self.p_rows, self.p_cols))  # CSC: column by column
         self.p_rows, self.p_cols = self.p_rows[order], self.p_cols[order]
+        self.p_flat = self.p_rows * n + self.p_cols  # where P's CSC values sit in H, flattened
         P = sparse.csc_matrix((qp.H[self.p_rows, self.p_cols], (self.p_rows, self.p_cols)), shape=(n, n))
         # A = [I; G]: column j holds row j (the bound) and then rows n..n+m-1 (G[:, j])
         rows = np.concatenate([np.r_[j, n + np.arange(m)] for j in range(n)])
@@ -120,7 +121,7 @@ class _OSQPWorkspace:
         self.u[:n] = qp.ub
         self.u[n:] = qp.h
         self.ext.update_data_vec(q=qp.g, l=self.l, u=self.u)
-        Px = qp.H[self.p_rows, self.p_cols]
+        Px = qp.H.take(self.p_flat)
         if len(self.g_idx):
             self.ext.update_data_mat(P_x=Px, P_i=None, A_x=qp.G.T.ravel(), A_i=self.g_idx)
         else:

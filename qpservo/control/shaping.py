@@ -18,6 +18,7 @@ All on the controlled joints, velocities [rad/s], accelerations [rad/s^2]:
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Iterable
 
 import numpy as np
@@ -35,7 +36,7 @@ def brake_velocity(v_prev: np.ndarray, a_max: np.ndarray, dt_s: float) -> np.nda
 def intersect_boxes(boxes: Iterable[Box]) -> Box:
     """The intersection `(max lo, min hi)` of per-joint boxes."""
     los, his = zip(*boxes, strict=True)
-    return np.maximum.reduce(los), np.minimum.reduce(his)
+    return functools.reduce(np.maximum, los), functools.reduce(np.minimum, his)  # no stacking: a few joints
 
 
 def clip_to_box(v: np.ndarray, box: Box, fallback: np.ndarray) -> np.ndarray:
