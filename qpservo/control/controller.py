@@ -158,8 +158,8 @@ class Controller:
         box = intersect_boxes(boxes.values())
         result, error, with_angle = self._decide(observation, v_prev, boxes, box, dt)
         a_max = self.robot.spec.acceleration_limits_rad_s2
-        v = result.velocity_rad_s if result.velocity_rad_s is not None else brake_velocity(v_prev, a_max, dt)
-        v = clip_to_box(v, box, brake_velocity(v_prev, a_max, dt))
+        brake = brake_velocity(v_prev, a_max, dt)
+        v = clip_to_box(result.velocity_rad_s if result.velocity_rad_s is not None else brake, box, brake)
         names = self.robot.spec.controlled_joints
         empty = box[1] < box[0]
         conflicts = tuple(f"limit_conflict:{names[i]}" for i in np.flatnonzero(empty)) if empty.any() else ()
@@ -170,7 +170,7 @@ class Controller:
         status = ControllerStatus(
             code=result.code,
             error=error,
-            error_norm_px=float(np.linalg.norm(norms)),
+            error_norm_px=math.sqrt(norms @ norms),
             initial_error_norm_px=self._initial_error_norm_px,
             solve_us=result.solve_us,
             solver=self.law.solver,
@@ -190,11 +190,11 @@ class Controller:
             return LawResult(StatusCode.IDLE), unmeasured, False
         if any(px is None for px in observation.fingertips_px):
             return LawResult(StatusCode.FEATURE_LOST), unmeasured, False
-        measured = [
+        measured = np.array([  # (c, 2, 2) ideal px
             camera.undistort_pixels(check_fingertips(px)) if distorted else check_fingertips(px)
             for camera, distorted, px in zip(self.cameras, self._distorted, observation.fingertips_px, strict=True)
             if px is not None
-        ]
+        ])
         try:
             self.view.update()
         except InvalidCameraError:  # the model puts a fingertip behind a camera: no Jacobian
@@ -206,9 +206,10 @@ class Controller:
             with_angle,
         )
         if math.isnan(self._initial_error_norm_px):
-            self._initial_error_norm_px = float(np.linalg.norm(pixel_error_norms(error, with_angle)))
+            norms = pixel_error_norms(error, with_angle)
+            self._initial_error_norm_px = math.sqrt(norms @ norms)
         dropped = target.with_angle and not with_angle
-        frame = Frame(error, with_angle, target.tolerance_px, target_s, self.view, np.array(measured), v_prev,
+        frame = Frame(error, with_angle, target.tolerance_px, target_s, self.view, measured, v_prev,
                       boxes, box, dt_s, dropped)
         result = self.law.command(frame)
         if dropped and result.code is StatusCode.SERVOING:

@@ -267,7 +267,7 @@ class StereoView:
             self._dP_w[i] = self._J_tips
         self._set_poses(self._R_wf @ self._R_fc, self._p_wf + (self._R_wf @ self._p_fc[..., None])[..., 0])
 
-    def angle_defined(self, measured_px: Sequence[np.ndarray]) -> bool:
+    def angle_defined(self, measured_px: Sequence[np.ndarray] | np.ndarray) -> bool:
         """Whether the angle is servoed this frame: in every camera both the measured
         fingertips `measured_px` (per camera (2, 2), ideal px) and the model's are far enough apart."""
         if not self.views:
@@ -277,14 +277,22 @@ class StereoView:
 
     def features(self, with_angle: bool) -> tuple[np.ndarray, np.ndarray]:
         """Model features `s` (k,) and their Jacobian `ds/dq` (k, nv)."""
+        v = self._updated()
+        if not with_angle:
+            return centres(v.px).ravel(), self.jacobian(with_angle)
+        return np.concatenate([camera_features(px, with_angle) for px in v.px]), self.jacobian(with_angle)
+
+    def jacobian(self, with_angle: bool) -> np.ndarray:
+        """The model features' Jacobian `ds/dq` (k, nv) alone (what the image task takes)."""
+        v = self._updated()
+        if not with_angle:
+            return centres(v.J).reshape(-1, v.J.shape[-1])
+        return np.vstack([camera_feature_jacobian(px, J, with_angle) for px, J in zip(v.px, v.J, strict=True)])
+
+    def _updated(self) -> ModelView:
         if self.model is None:
             raise InvalidInputError("StereoView has not been updated at this configuration")
-        v = self.model
-        if not with_angle:
-            return centres(v.px).ravel(), centres(v.J).reshape(-1, v.J.shape[-1])
-        s = np.concatenate([camera_features(px, with_angle) for px in v.px])
-        J = np.vstack([camera_feature_jacobian(px, J, with_angle) for px, J in zip(v.px, v.J, strict=True)])
-        return s, J
+        return self.model
 
 
 def model_stereo_features(

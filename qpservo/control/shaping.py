@@ -42,7 +42,9 @@ def intersect_boxes(boxes: Iterable[Box]) -> Box:
 def clip_to_box(v: np.ndarray, box: Box, fallback: np.ndarray) -> np.ndarray:
     """`v` clipped into `box`, and `fallback` where the box is empty (`hi < lo`)."""
     lo, hi = box
-    return np.where(hi < lo, fallback, np.minimum(np.maximum(v, lo), hi))
+    clipped = np.minimum(np.maximum(v, lo), hi)
+    empty = hi < lo
+    return np.where(empty, fallback, clipped) if empty.any() else clipped
 
 
 def acceleration_command(

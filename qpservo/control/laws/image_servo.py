@@ -49,7 +49,7 @@ class ImageServo:
         tracking = code is StatusCode.CONVERGED and c.after_convergence is AfterConvergence.TRACK
         if code is not StatusCode.SERVOING and not tracking:
             return code, None
-        _, J = frame.view.features(with_angle)
+        J = frame.view.jacobian(with_angle)
         dt = frame.dt_s
         return code, StereoImageTask(
             error,
