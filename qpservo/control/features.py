@@ -190,7 +190,7 @@ class StereoView:
         self.robot = robot
         self.cameras = tuple(cameras)
         self.model: ModelView | None = None
-        m, c = robot.model, len(self.cameras)
+        m, n_cameras = robot.model, len(self.cameras)
         self._sites = np.array([robot.frame_id(site)[1] for site in robot.spec.fingertip_sites])
         self._site_bodies = [int(m.site_bodyid[s]) for s in self._sites]
         mounts = [_Mount(robot, camera) for camera in self.cameras]
@@ -209,9 +209,9 @@ class StereoView:
         self._moving = [(i, mount.frame[0] == "site", mount.frame[1], mount.body)
                         for i, mount in enumerate(mounts) if mount.frame is not None]
         moving = {i for i, *_ in self._moving}
-        self._world_cameras = [i for i in range(c) if i not in moving]
+        self._world_cameras = [i for i in range(n_cameras) if i not in moving]
         if self._moving:
-            self._dP_w = np.zeros((c, 2, 3, m.nv))  # per camera: the fingertips' relative velocities
+            self._dP_w = np.zeros((n_cameras, 2, 3, m.nv))  # per camera: the fingertips' relative velocities
         else:  # every camera fixed: the poses and the fingertip Jacobians as they are
             self._dP_w = self._J_tips[None]
             self._set_poses(self._R_wf, self._p_wf)
