@@ -18,6 +18,7 @@ All on the controlled joints, velocities [rad/s], accelerations [rad/s^2]:
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Iterable
 
 import numpy as np
@@ -35,13 +36,15 @@ def brake_velocity(v_prev: np.ndarray, a_max: np.ndarray, dt_s: float) -> np.nda
 def intersect_boxes(boxes: Iterable[Box]) -> Box:
     """The intersection `(max lo, min hi)` of per-joint boxes."""
     los, his = zip(*boxes, strict=True)
-    return np.maximum.reduce(los), np.minimum.reduce(his)
+    return functools.reduce(np.maximum, los), functools.reduce(np.minimum, his)  # no stacking: a few joints
 
 
 def clip_to_box(v: np.ndarray, box: Box, fallback: np.ndarray) -> np.ndarray:
     """`v` clipped into `box`, and `fallback` where the box is empty (`hi < lo`)."""
     lo, hi = box
-    return np.where(hi < lo, fallback, np.minimum(np.maximum(v, lo), hi))
+    clipped = np.minimum(np.maximum(v, lo), hi)
+    empty = hi < lo
+    return np.where(empty, fallback, clipped) if empty.any() else clipped
 
 
 def acceleration_command(
