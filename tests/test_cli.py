@@ -71,3 +71,12 @@ def test_status_prints_the_fields_or_the_wire_json() -> None:
         plain = _status_printed(stack.endpoint, status).strip()
     assert plain == ("halted (feature_lost) target=a queue=2 [b,c] |e|=3.25px (start 80.0) frame=41 "
                      "qp=osqp 120us active=joint_velocity")
+
+
+def test_a_stack_whose_port_is_taken_draws_another_instead_of_sharing_that_router() -> None:
+    with Stack() as first:
+        second = Stack()
+        second.endpoint = first.endpoint  # as two runs that picked the same free port
+        with second:
+            assert second.endpoint != first.endpoint
+            assert second.processes["router"].poll() is None

@@ -66,10 +66,23 @@ class Stack:
         return self
 
     def start_router(self) -> None:
-        """Start (or restart) the router and wait until it answers."""
-        arguments = ["router", *(a for ep in [self.endpoint, *self.listen] for a in ("--listen", ep)),
-                     *(a for ep in self.peers for a in ("--connect", ep))]
-        self.start("router", arguments, connect=False)
+        """Start (or restart) the router and wait until it answers. A router that exits at
+        once lost its port to another process (two test runs can pick the same free port):
+        a session would then reach that other router and its robots, so the port is drawn
+        again (up to 3 times) rather than shared."""
+        for _ in range(3):
+            arguments = ["router", *(a for ep in [self.endpoint, *self.listen] for a in ("--listen", ep)),
+                         *(a for ep in self.peers for a in ("--connect", ep))]
+            router = self.start("router", arguments, connect=False)
+            self._wait_for_router()
+            time.sleep(0.2)
+            if router.poll() is None:
+                return
+            self.processes.pop("router")
+            self.endpoint = free_loopback_endpoint("tcp" if self.secure is None else "tls")
+        raise LaunchError(f"the router exited at start three times (last on {self.endpoint})")
+
+    def _wait_for_router(self) -> None:
         if not self.host:
             wait_for_router(self.endpoint, identity=self.identity("viewer"))
             return
