@@ -92,15 +92,19 @@ def stats(values: np.ndarray) -> dict[str, list[float]]:
 
 
 def hold_window(statuses: Sequence[ServiceStatus], target_id: str, hold_s: float) -> tuple[float, float] | None:
-    """(arrival, end) of `target_id`'s hold [s of sim time]: from the first status that
-    reached it, `hold_s` long or until a status about another target (None: not reached)."""
+    """(arrival, end) of `target_id`'s hold [s of sim time] (None: not reached): from the
+    first status that reached it to its last status still holding it (converged or
+    grasping), at most `hold_s`. A target with another queued behind it is held only on its
+    arrival frame (or while the hand grasps): the service starts the next one at once, and
+    the first status naming the next may come a frame or two after the arm set off."""
     stamped = [(float(s.frame_stamp), s) for s in statuses if s.frame_stamp is not None]
-    arrived = [t for t, s in stamped if s.target_id == target_id and s.state in REACHED_STATES and s.error]
-    if not arrived:
+    held = [t for t, s in stamped if s.target_id == target_id and s.state in REACHED_STATES and s.error]
+    if not held:
         return None
-    t0 = min(arrived)
+    t0 = min(held)
     later = [t for t, s in stamped if t > t0 and s.target_id not in (None, target_id)]
-    return t0, min([t0 + hold_s, *later])
+    held_until = max(t for t in held if not later or t < min(later))
+    return t0, min(t0 + hold_s, held_until if later else t0 + hold_s)
 
 
 def true_hold_error(frames: Sequence[TruthFrame], reference: np.ndarray | None = None,
