@@ -17,7 +17,7 @@ import pytest
 
 from qpservo.control.triangulation import triangulate_world
 from qpservo_clients.cli import main
-from qpservo_clients.evaluation import DETECTION_ALLOWANCE_PX, MAX_SSE_PX, PAPER_SCENARIOS, check_trial
+from qpservo_clients.evaluation import MAX_SSE_PX, PAPER_SCENARIOS, check_trial
 from qpservo_clients.scripted import true_cameras
 
 
@@ -52,7 +52,7 @@ def test_every_paper_trial_meets_the_thresholds(quick_eval: tuple[int, dict[str,
         assert check_trial(trial) == [], trial["failures"]
         for target in trial["targets"]:
             assert max(target["final_error_px"]) <= 2.0  # measured: the stopping rule
-            assert max(target["true_error_px"]["mean"]) <= MAX_SSE_PX + DETECTION_ALLOWANCE_PX  # true, over the hold
+            assert max(target["true_error_px"]["mean"]) <= MAX_SSE_PX  # true, over the hold
             assert target["joint_margin_rad"] is not None
             assert target["joint_margin_rad"] >= trial["required_margin_rad"]  # the configured margin
 

@@ -17,7 +17,7 @@ from stack_helpers import click_above_ball, sim_truth, wait_for
 
 from qpservo.messages import ServiceStatus, encode, encode_joint_state, image_attachment
 from qpservo_clients.client import ServoClient
-from qpservo_clients.evaluation import DETECTION_ALLOWANCE_PX, MAX_SSE_PX
+from qpservo_clients.evaluation import MAX_SSE_PX
 from qpservo_clients.launch import Stack
 from qpservo_clients.report import results
 from qpservo_clients.scenarios import SCENARIOS, Scenario, Step
@@ -34,7 +34,7 @@ def test_demo_grasps_and_lifts_the_ball() -> None:
     for target in summary["targets"]:
         assert target["reached"]
         assert max(target["final_error_px"]) <= 2.0  # measured: the stopping rule
-        assert max(target["true_error_px"]["mean"]) <= MAX_SSE_PX + DETECTION_ALLOWANCE_PX  # true, over the hold
+        assert max(target["true_error_px"]["mean"]) <= MAX_SSE_PX  # true, over the hold
     assert summary["lift"]["held"] and summary["lift"]["rise_m"] > 0.1
 
 
@@ -52,7 +52,7 @@ def test_queued_targets_are_visited_in_order() -> None:
     assert {s.queue_ids for s in servoing if s.target_id == "1-low"} == {()}
     for target in results(record)["targets"]:
         assert target["reached"] and max(target["final_error_px"]) <= 2.0
-        assert max(target["true_error_px"]["mean"]) <= MAX_SSE_PX + DETECTION_ALLOWANCE_PX
+        assert max(target["true_error_px"]["mean"]) <= MAX_SSE_PX
 
 
 def test_the_status_after_the_last_arrival_of_an_angle_target_is_in_degrees() -> None:

@@ -43,11 +43,6 @@ PAPER_SCENARIOS: tuple[str, ...] = (
 
 MAX_SSE_PX = 2.0
 MAX_SSE_DEG = 2.0
-DETECTION_ALLOWANCE_PX = 1.0
-"""The stopping rule stops at a MEASURED error of up to `MAX_SSE_PX` per image; the true
-error then differs by the detector's error (fingertip p99 0.8 px on rendered frames,
-`tests/test_perception_accuracy.py`). A trial passes with the true error over the hold
-within `MAX_SSE_PX + DETECTION_ALLOWANCE_PX`; the tables report the true error itself."""
 CARRIED_RISE_M = 0.05
 """An object counts as carried when it rose this much [m] while the gripper held it."""
 MARGIN_TOLERANCE_RAD = 0.005
@@ -165,9 +160,8 @@ def check_trial(summary: dict[str, Any]) -> list[str]:
         true = t.get("true_error_px")
         if true is None:
             failures.append(f"{t['id']}: no true error over the hold (tips out of view?)")
-        elif max(true["mean"]) > MAX_SSE_PX + DETECTION_ALLOWANCE_PX:
-            failures.append(f"{t['id']}: true error {max(true['mean']):.2f} px > {MAX_SSE_PX} + "
-                            f"{DETECTION_ALLOWANCE_PX} (mean over the hold)")
+        elif max(true["mean"]) > MAX_SSE_PX:
+            failures.append(f"{t['id']}: true error {max(true['mean']):.2f} px > {MAX_SSE_PX} (mean over the hold)")
         angle = t.get("true_angle_error_deg")
         if angle is not None and max(angle["mean"]) > MAX_SSE_DEG:
             failures.append(f"{t['id']}: true angle error {max(angle['mean']):.2f} deg > {MAX_SSE_DEG}")
