@@ -104,7 +104,10 @@ class CalibrationRun:
     # -- the run -----------------------------------------------------------------------
     def q_now(self, timeout_s: float = 10.0) -> np.ndarray:
         """The controlled joints' positions now [rad]; `robot` is set to the whole joint state."""
-        state = self._wait_state(timeout_s)
+        return self._controlled_q(self._wait_state(timeout_s))
+
+    def _controlled_q(self, state: JointState) -> np.ndarray:
+        """`state`'s controlled joints [rad], after setting `robot` to all of `state`."""
         self.robot.set_joint_positions(state.names, state.position)
         index = {n: i for i, n in enumerate(state.names)}
         return np.array([state.position[index[j]] for j in self.spec.controlled_joints])
@@ -152,7 +155,7 @@ class CalibrationRun:
                 raise CalibrationTimeoutError("the robot stopped sending joint states")
             self._new_state.clear()
             state = self._wait_state(0.0)
-            q = self.q_now(0.0)
+            q = self._controlled_q(state)
             dt_s = 1.0 / 30.0 if last_stamp is None else min(max(state.stamp - last_stamp, 1e-3), 0.1)
             last_stamp = state.stamp
             self._send(self.mover.command(q, dt_s), state.seq)
